@@ -1,0 +1,6 @@
+find_package(benchmark QUIET)
+foreach(area transport dem cfd coupling)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
+    add_subdirectory(${area})
+  endif()
+endforeach()

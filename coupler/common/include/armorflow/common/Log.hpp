@@ -1,0 +1,47 @@
+#pragma once
+// A named logger per component (preCICE style). Output goes to stderr with the wall-clock time
+// since start, level and name; warnings are counted per logger so a run can report them.
+#include <atomic>
+#include <sstream>
+#include <string>
+#include <string_view>
+
+namespace armorflow {
+
+enum class LogLevel { Debug = 0, Info = 1, Warning = 2, Error = 3 };
+
+class Logger {
+ public:
+  explicit Logger(std::string name) : name_(std::move(name)) {}
+  void debug(std::string_view msg) const { write(LogLevel::Debug, msg); }
+  void info(std::string_view msg) const { write(LogLevel::Info, msg); }
+  void warning(std::string_view msg) const;
+  void error(std::string_view msg) const { write(LogLevel::Error, msg); }
+  long warningCount() const { return warnings_.load(); }
+  const std::string& name() const { return name_; }
+
+  static void setLevel(LogLevel level);
+  static LogLevel level();
+
+ private:
+  void write(LogLevel level, std::string_view msg) const;
+  std::string name_;
+  mutable std::atomic<long> warnings_{0};
+};
+
+// Builds a message with stream syntax: fmt() << "x = " << x.
+class fmt {
+ public:
+  template <class T>
+  fmt& operator<<(const T& v) {
+    s_ << v;
+    return *this;
+  }
+  operator std::string() const { return s_.str(); }  // NOLINT(google-explicit-constructor)
+  std::string str() const { return s_.str(); }
+
+ private:
+  std::ostringstream s_;
+};
+
+}  // namespace armorflow
