@@ -1,0 +1,631 @@
+#include "armorflow/common/Config.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "armorflow/common/Error.hpp"
+
+namespace armorflow::config {
+namespace {
+
+std::vector<std::string> splitKey(const std::string& key) {
+  std::vector<std::string> parts;
+  std::string cur;
+  for (char c : key) {
+    if (c == '.') {
+      parts.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  parts.push_back(cur);
+  return parts;
+}
+
+// Navigates without creating nodes (yaml-cpp's operator[] on a non-const node would insert).
+YAML::Node lookup(const YAML::Node& root, const std::string& key) {
+  const YAML::Node* node = &root;
+  YAML::Node holder;
+  for (const auto& part : splitKey(key)) {
+    if (!node->IsMap()) return YAML::Node(YAML::NodeType::Undefined);
+    const YAML::Node& n = *node;
+    YAML::Node next = n[part];
+    if (!next) return YAML::Node(YAML::NodeType::Undefined);
+    holder = next;
+    node = &holder;
+  }
+  return holder;
+}
+
+std::string scalarText(const YAML::Node& n) {
+  if (!n) return "<missing>";
+  if (n.IsScalar()) return n.Scalar();
+  YAML::Emitter e;
+  e << YAML::Flow << n;
+  return e.c_str();
+}
+
+bool toDouble(const YAML::Node& n, double& out) {
+  if (!n.IsScalar()) return false;
+  const std::string& s = n.Scalar();
+  if (s.empty()) return false;
+  try {
+    std::size_t pos = 0;
+    out = std::stod(s, &pos);
+    while (pos < s.size() && std::isspace(static_cast<unsigned char>(s[pos]))) ++pos;
+    return pos == s.size() && std::isfinite(out);
+  } catch (...) {
+    return false;
+  }
+}
+
+bool toLong(const YAML::Node& n, long& out) {
+  double d = 0;
+  if (!toDouble(n, d)) return false;
+  if (std::floor(d) != d || std::fabs(d) > 9.0e15) return false;
+  out = static_cast<long>(d);
+  return true;
+}
+
+bool toBool(const YAML::Node& n, bool& out) {
+  if (!n.IsScalar()) return false;
+  std::string s = n.Scalar();
+  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (s == "true" || s == "yes" || s == "on") {
+    out = true;
+    return true;
+  }
+  if (s == "false" || s == "no" || s == "off") {
+    out = false;
+    return true;
+  }
+  return false;
+}
+
+std::string fmtNum(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
+
+std::string joined(const std::vector<std::string>& v) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + v[i];
+  return s;
+}
+
+// Edit distance for "did you mean" hints.
+std::size_t distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1])});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- Document
+Document Document::load(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path);
+  if (!in) throw Error(ExitCode::Config, "config file '" + path + "' cannot be opened");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return fromString(ss.str(), path, overrides);
+}
+
+Document Document::fromString(const std::string& text, const std::string& name,
+                              const std::vector<std::string>& overrides) {
+  Document d;
+  d.file_ = name;
+  try {
+    d.root_ = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw Error(ExitCode::Config, name + ":" + std::to_string(e.mark.line + 1) +
+                                      ": not valid YAML: " + e.msg);
+  }
+  if (d.root_.IsNull()) d.root_ = YAML::Node(YAML::NodeType::Map);
+  if (!d.root_.IsMap())
+    throw Error(ExitCode::Config, name + ":1: the top level must be a map of sections (key: value)");
+  for (const auto& o : overrides) d.applyOverride(o);
+  return d;
+}
+
+void Document::applyOverride(const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw Error(ExitCode::Config, "--set '" + assignment + "': expected key=value (e.g. dem.contact.kn=1e8)");
+  const std::string key = assignment.substr(0, eq);
+  const std::string text = assignment.substr(eq + 1);
+  YAML::Node value;
+  try {
+    value = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw Error(ExitCode::Config, "--set " + assignment + ": value is not valid YAML: " + e.msg);
+  }
+  if (!value.IsDefined() || (value.IsNull() && text.empty())) value = YAML::Node(std::string());
+  set(key, value);
+  overridden_[key] = "--set " + assignment;
+}
+
+void Document::set(const std::string& key, const YAML::Node& value) {
+  const auto parts = splitKey(key);
+  YAML::Node node = root_;
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    YAML::Node child = node[parts[i]];
+    if (!child.IsMap()) {
+      node[parts[i]] = YAML::Node(YAML::NodeType::Map);
+      child = node[parts[i]];
+    }
+    node = child;
+  }
+  node[parts.back()] = value;
+}
+
+YAML::Node Document::at(const std::string& key) const { return lookup(root_, key); }
+
+std::string Document::where(const std::string& key) const {
+  for (const auto& [k, text] : overridden_) {
+    if (key == k || key.rfind(k + ".", 0) == 0) return text;
+  }
+  // The deepest existing node along the key gives the line.
+  std::string prefix;
+  int line = -1;
+  for (const auto& part : splitKey(key)) {
+    prefix = prefix.empty() ? part : prefix + "." + part;
+    YAML::Node n = lookup(root_, prefix);
+    if (!n) break;
+    if (n.Mark().line >= 0) line = n.Mark().line + 1;
+  }
+  return file_ + (line > 0 ? ":" + std::to_string(line) : "");
+}
+
+std::string Document::dump() const {
+  YAML::Emitter e;
+  e << root_;
+  return std::string(e.c_str()) + "\n";
+}
+
+// ---------------------------------------------------------------- KeySpec
+std::string KeySpec::expected() const {
+  switch (type) {
+    case Type::Number:
+      return "a number in [" + fmtNum(min) + ", " + fmtNum(max) + "]" +
+             (unit.empty() ? "" : " (" + unit + ")");
+    case Type::Integer:
+      return "an integer in [" + fmtNum(min) + ", " + fmtNum(max) + "]";
+    case Type::Boolean:
+      return "true or false";
+    case Type::String:
+      return "a string";
+    case Type::Choice:
+      return "one of: " + joined(choices);
+    case Type::Vector3:
+      return "a list of 3 numbers, each in [" + fmtNum(min) + ", " + fmtNum(max) + "]" +
+             (unit.empty() ? "" : " (" + unit + ")");
+    case Type::NumberList:
+      return "a list of " + std::to_string(minCount) + ".." + std::to_string(maxCount) +
+             " numbers, each in [" + fmtNum(min) + ", " + fmtNum(max) + "]" +
+             (unit.empty() ? "" : " (" + unit + ")");
+    case Type::List:
+      return "a list of " + std::to_string(minCount) + ".." + std::to_string(maxCount) + " items";
+    case Type::Map:
+      return "a map";
+  }
+  return "?";
+}
+
+// ---------------------------------------------------------------- Schema
+Schema::Schema() : keys_(new std::vector<KeySpec>) {}
+Schema::~Schema() { delete keys_; }
+Schema::Schema(const Schema& o) : keys_(new std::vector<KeySpec>(*o.keys_)) {}
+Schema& Schema::operator=(const Schema& o) {
+  if (this != &o) *keys_ = *o.keys_;
+  return *this;
+}
+const std::vector<KeySpec>& Schema::keys() const { return *keys_; }
+const KeySpec* Schema::find(const std::string& key) const {
+  for (const auto& k : *keys_)
+    if (k.key == key) return &k;
+  return nullptr;
+}
+
+namespace {
+KeySpec& add(std::vector<KeySpec>& keys, const std::string& key, Type t, const std::string& doc) {
+  for (const auto& k : keys)
+    if (k.key == key) throw std::logic_error("config key declared twice: " + key);
+  keys.push_back(KeySpec{});
+  KeySpec& s = keys.back();
+  s.key = key;
+  s.type = t;
+  s.doc = doc;
+  return s;
+}
+}  // namespace
+
+Schema& Schema::number(const std::string& key, std::optional<double> def, double min, double max,
+                       const std::string& unit, const std::string& doc) {
+  KeySpec& s = add(*keys_, key, Type::Number, doc);
+  s.min = min;
+  s.max = max;
+  s.unit = unit;
+  s.required = !def;
+  if (def) s.def = YAML::Node(*def);
+  return *this;
+}
+Schema& Schema::integer(const std::string& key, std::optional<long> def, long min, long max,
+                        const std::string& doc) {
+  KeySpec& s = add(*keys_, key, Type::Integer, doc);
+  s.min = static_cast<double>(min);
+  s.max = static_cast<double>(max);
+  s.required = !def;
+  if (def) s.def = YAML::Node(*def);
+  return *this;
+}
+Schema& Schema::boolean(const std::string& key, std::optional<bool> def, const std::string& doc) {
+  KeySpec& s = add(*keys_, key, Type::Boolean, doc);
+  s.required = !def;
+  if (def) s.def = YAML::Node(*def);
+  return *this;
+}
+Schema& Schema::string(const std::string& key, std::optional<std::string> def,
+                       const std::string& doc) {
+  KeySpec& s = add(*keys_, key, Type::String, doc);
+  s.required = !def;
+  if (def) s.def = YAML::Node(*def);
+  return *this;
+}
+Schema& Schema::choice(const std::string& key, std::optional<std::string> def,
+                       const std::vector<std::string>& choices, const std::string& doc) {
+  KeySpec& s = add(*keys_, key, Type::Choice, doc);
+  s.choices = choices;
+  s.required = !def;
+  if (def) s.def = YAML::Node(*def);
+  return *this;
+}
+Schema& Schema::vector3(const std::string& key, std::optional<std::array<double, 3>> def,
+                        double min, double max, const std::string& unit, const std::string& doc) {
+  KeySpec& s = add(*keys_, key, Type::Vector3, doc);
+  s.min = min;
+  s.max = max;
+  s.unit = unit;
+  s.required = !def;
+  if (def) {
+    YAML::Node n(YAML::NodeType::Sequence);
+    for (double v : *def) n.push_back(v);
+    s.def = n;
+  }
+  return *this;
+}
+Schema& Schema::numberList(const std::string& key, std::optional<std::vector<double>> def,
+                           double min, double max, std::size_t minCount, std::size_t maxCount,
+                           const std::string& unit, const std::string& doc) {
+  KeySpec& s = add(*keys_, key, Type::NumberList, doc);
+  s.min = min;
+  s.max = max;
+  s.minCount = minCount;
+  s.maxCount = maxCount;
+  s.unit = unit;
+  s.required = !def;
+  if (def) {
+    YAML::Node n(YAML::NodeType::Sequence);
+    for (double v : *def) n.push_back(v);
+    s.def = n;
+  }
+  return *this;
+}
+Schema& Schema::list(const std::string& key, const Schema& item, std::size_t minCount,
+                     std::size_t maxCount, const std::string& doc) {
+  KeySpec& s = add(*keys_, key, Type::List, doc);
+  s.item = std::make_shared<Schema>(item);
+  s.minCount = minCount;
+  s.maxCount = maxCount;
+  s.required = minCount > 0;
+  if (!s.required) s.def = YAML::Node(YAML::NodeType::Sequence);
+  return *this;
+}
+Schema& Schema::opaque(const std::string& key, const std::string& doc) {
+  KeySpec& s = add(*keys_, key, Type::Map, doc);
+  s.def = YAML::Node(YAML::NodeType::Map);
+  return *this;
+}
+Schema& Schema::merge(const Schema& other, const std::string& prefix) {
+  for (const auto& k : other.keys()) {
+    KeySpec copy = k;
+    copy.key = prefix.empty() ? k.key : prefix + "." + k.key;
+    for (const auto& mine : *keys_)
+      if (mine.key == copy.key) throw std::logic_error("config key declared twice: " + copy.key);
+    keys_->push_back(copy);
+  }
+  return *this;
+}
+
+std::string Schema::reference(const std::string& title) const {
+  std::ostringstream o;
+  o << "## " << title << "\n\n| key | type / range | default | description |\n|---|---|---|---|\n";
+  for (const auto& k : *keys_) {
+    std::string def = k.required ? "required" : scalarText(k.def);
+    o << "| `" << k.key << "` | " << k.expected() << " | " << def << " | " << k.doc << " |\n";
+    if (k.type == Type::List && k.item) {
+      for (const auto& f : k.item->keys()) {
+        std::string d = f.required ? "required" : scalarText(f.def);
+        o << "| `" << k.key << "[]." << f.key << "` | " << f.expected() << " | " << d << " | "
+          << f.doc << " |\n";
+      }
+    }
+  }
+  return o.str();
+}
+
+// ---------------------------------------------------------------- validation
+namespace {
+
+void checkValue(const KeySpec& spec, const YAML::Node& n, const std::string& where,
+                const std::string& fullKey, std::vector<Issue>& issues);
+
+void validateMap(const YAML::Node& node, const Schema& schema, const std::string& prefix,
+                 const std::string& file, const std::function<std::string(const std::string&)>& whereOf,
+                 std::vector<Issue>& issues) {
+  // Declared keys.
+  for (const auto& spec : schema.keys()) {
+    const YAML::Node n = lookup(node, spec.key);
+    const std::string full = prefix + spec.key;
+    if (!n || n.IsNull()) {
+      if (spec.required)
+        issues.push_back({whereOf(full), full, "<missing>",
+                          whereOf(full) + ": key '" + full + "' is required: expected " +
+                              spec.expected() + " — " + spec.doc});
+      continue;
+    }
+    checkValue(spec, n, whereOf(full), full, issues);
+  }
+  // Unknown keys: walk the document and compare with declared keys and their parents.
+  std::set<std::string> declared, parents;
+  for (const auto& spec : schema.keys()) {
+    declared.insert(spec.key);
+    std::string p;
+    for (const auto& part : splitKey(spec.key)) {
+      p = p.empty() ? part : p + "." + part;
+      if (p != spec.key) parents.insert(p);
+    }
+  }
+  std::function<void(const YAML::Node&, const std::string&)> walk = [&](const YAML::Node& n,
+                                                                        const std::string& path) {
+    for (auto it = n.begin(); it != n.end(); ++it) {
+      const std::string k = it->first.as<std::string>();
+      const std::string p = path.empty() ? k : path + "." + k;
+      if (declared.count(p)) {
+        const KeySpec* s = schema.find(p);
+        if (s && s->type == Type::Map) continue;  // opaque
+        continue;
+      }
+      if (parents.count(p)) {
+        if (it->second.IsMap()) {
+          walk(it->second, p);
+        } else {
+          issues.push_back({whereOf(prefix + p), prefix + p, scalarText(it->second),
+                            whereOf(prefix + p) + ": key '" + prefix + p +
+                                "' must be a section (a map of keys), got '" +
+                                scalarText(it->second) + "'"});
+        }
+        continue;
+      }
+      // Suggest the closest declared key at this level.
+      std::vector<std::string> siblings;
+      std::string best;
+      std::size_t bestD = 1000;
+      for (const auto& d : declared) {
+        const std::string parent = path.empty() ? "" : path + ".";
+        if (d.rfind(parent, 0) != 0) continue;
+        std::string rest = d.substr(parent.size());
+        rest = rest.substr(0, rest.find('.'));
+        if (std::find(siblings.begin(), siblings.end(), rest) == siblings.end())
+          siblings.push_back(rest);
+        const auto dist = distance(rest, k);
+        if (dist < bestD) {
+          bestD = dist;
+          best = rest;
+        }
+      }
+      std::string msg = whereOf(prefix + p) + ": unknown key '" + prefix + p + "'";
+      if (bestD <= 3) msg += " (did you mean '" + best + "'?)";
+      msg += "; valid keys here: " + joined(siblings);
+      issues.push_back({whereOf(prefix + p), prefix + p, scalarText(it->second), msg});
+    }
+  };
+  (void)file;
+  if (node.IsMap()) walk(node, "");
+}
+
+void checkValue(const KeySpec& spec, const YAML::Node& n, const std::string& where,
+                const std::string& full, std::vector<Issue>& issues) {
+  auto bad = [&](const std::string& why) {
+    issues.push_back({where, full, scalarText(n),
+                      where + ": key '" + full + "' = '" + scalarText(n) + "': " + why +
+                          "expected " + spec.expected()});
+  };
+  switch (spec.type) {
+    case Type::Number: {
+      double v = 0;
+      if (!toDouble(n, v)) return bad("not a number; ");
+      if (v < spec.min || v > spec.max) return bad("out of range; ");
+      break;
+    }
+    case Type::Integer: {
+      long v = 0;
+      if (!toLong(n, v)) return bad("not an integer; ");
+      if (static_cast<double>(v) < spec.min || static_cast<double>(v) > spec.max)
+        return bad("out of range; ");
+      break;
+    }
+    case Type::Boolean: {
+      bool b = false;
+      if (!toBool(n, b)) return bad("");
+      break;
+    }
+    case Type::String:
+      if (!n.IsScalar()) return bad("");
+      break;
+    case Type::Choice:
+      if (!n.IsScalar() ||
+          std::find(spec.choices.begin(), spec.choices.end(), n.Scalar()) == spec.choices.end())
+        return bad("unknown choice; ");
+      break;
+    case Type::Vector3:
+    case Type::NumberList: {
+      if (!n.IsSequence()) return bad("");
+      const std::size_t lo = spec.type == Type::Vector3 ? 3 : spec.minCount;
+      const std::size_t hi = spec.type == Type::Vector3 ? 3 : spec.maxCount;
+      if (n.size() < lo || n.size() > hi) return bad("wrong length; ");
+      for (const auto& e : n) {
+        double v = 0;
+        if (!toDouble(e, v)) return bad("an element is not a number; ");
+        if (v < spec.min || v > spec.max) return bad("an element is out of range; ");
+      }
+      break;
+    }
+    case Type::List: {
+      if (!n.IsSequence()) return bad("");
+      if (n.size() < spec.minCount || n.size() > spec.maxCount) return bad("wrong length; ");
+      std::size_t i = 0;
+      for (const auto& item : n) {
+        const std::string itemKey = full + "[" + std::to_string(i) + "]";
+        const int line = item.Mark().line;
+        const std::string file = where.substr(0, where.rfind(':') == std::string::npos
+                                                     ? where.size()
+                                                     : where.rfind(':'));
+        const std::string itemWhere =
+            line >= 0 && where.rfind("--set", 0) != 0 ? file + ":" + std::to_string(line + 1) : where;
+        if (!item.IsMap()) {
+          issues.push_back({itemWhere, itemKey, scalarText(item),
+                            itemWhere + ": '" + itemKey + "' must be a map with keys: " +
+                                [&] {
+                                  std::vector<std::string> names;
+                                  for (const auto& f : spec.item->keys()) names.push_back(f.key);
+                                  return joined(names);
+                                }()});
+        } else {
+          validateMap(item, *spec.item, itemKey + ".", file,
+                      [&](const std::string&) { return itemWhere; }, issues);
+        }
+        ++i;
+      }
+      break;
+    }
+    case Type::Map:
+      if (!n.IsMap()) return bad("");
+      break;
+  }
+}
+
+}  // namespace
+
+std::vector<Issue> validate(const Document& doc, const Schema& schema) {
+  std::vector<Issue> issues;
+  validateMap(doc.root(), schema, "", doc.file(),
+              [&](const std::string& key) { return doc.where(key); }, issues);
+  return issues;
+}
+
+void validateOrThrow(const Document& doc, const Schema& schema) {
+  const auto issues = validate(doc, schema);
+  if (issues.empty()) return;
+  std::string msg = "configuration '" + doc.file() + "' refused (" + std::to_string(issues.size()) +
+                    (issues.size() == 1 ? " problem" : " problems") + "):";
+  for (const auto& i : issues) msg += "\n  " + i.message;
+  throw Error(ExitCode::Config, msg);
+}
+
+// ---------------------------------------------------------------- Config
+YAML::Node Config::value(const std::string& key) const {
+  const std::string full = prefix_ + key;
+  YAML::Node n = doc_->at(full);
+  if (n && !n.IsNull()) return n;
+  const KeySpec* s = schema_->find(full);
+  if (!s) s = schema_->find(key);
+  if (!s) throw std::logic_error("config key not declared in the schema: " + full);
+  if (s->required)
+    throw Error(ExitCode::Config, doc_->where(full) + ": key '" + full + "' is required");
+  return s->def;
+}
+
+YAML::Node Config::node(const std::string& key) const { return value(key); }
+
+double Config::number(const std::string& key) const {
+  double v = 0;
+  if (!toDouble(value(key), v))
+    throw Error(ExitCode::Config, where(key) + ": key '" + prefix_ + key + "' is not a number");
+  return v;
+}
+long Config::integer(const std::string& key) const {
+  long v = 0;
+  if (!toLong(value(key), v))
+    throw Error(ExitCode::Config, where(key) + ": key '" + prefix_ + key + "' is not an integer");
+  return v;
+}
+bool Config::boolean(const std::string& key) const {
+  bool v = false;
+  if (!toBool(value(key), v))
+    throw Error(ExitCode::Config, where(key) + ": key '" + prefix_ + key + "' is not true/false");
+  return v;
+}
+std::string Config::string(const std::string& key) const { return value(key).as<std::string>(); }
+std::array<double, 3> Config::vector3(const std::string& key) const {
+  const auto v = numberList(key);
+  if (v.size() != 3)
+    throw Error(ExitCode::Config, where(key) + ": key '" + prefix_ + key + "' needs 3 numbers");
+  return {v[0], v[1], v[2]};
+}
+std::vector<double> Config::numberList(const std::string& key) const {
+  std::vector<double> out;
+  for (const auto& e : value(key)) {
+    double d = 0;
+    if (!toDouble(e, d))
+      throw Error(ExitCode::Config, where(key) + ": key '" + prefix_ + key + "' has a non-number");
+    out.push_back(d);
+  }
+  return out;
+}
+bool Config::has(const std::string& key) const {
+  const YAML::Node n = doc_->at(prefix_ + key);
+  return n && !n.IsNull();
+}
+std::vector<YAML::Node> Config::listItems(const std::string& key) const {
+  std::vector<YAML::Node> out;
+  for (const auto& e : value(key)) out.push_back(e);
+  return out;
+}
+
+double itemNumber(const YAML::Node& item, const std::string& field) {
+  double v = 0;
+  if (!toDouble(item[field], v))
+    throw Error(ExitCode::Config, "list item field '" + field + "' = '" + scalarText(item[field]) +
+                                      "' is not a number");
+  return v;
+}
+std::string itemString(const YAML::Node& item, const std::string& field) {
+  if (!item[field] || !item[field].IsScalar())
+    throw Error(ExitCode::Config, "list item field '" + field + "' is missing or not a string");
+  return item[field].Scalar();
+}
+std::array<double, 3> itemVector3(const YAML::Node& item, const std::string& field) {
+  const YAML::Node n = item[field];
+  if (!n || !n.IsSequence() || n.size() != 3)
+    throw Error(ExitCode::Config, "list item field '" + field + "' must be 3 numbers");
+  std::array<double, 3> out{};
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (!toDouble(n[i], out[i]))
+      throw Error(ExitCode::Config, "list item field '" + field + "' has a non-number");
+  }
+  return out;
+}
+
+}  // namespace armorflow::config
