@@ -1,1 +1,12 @@
-# placeholder: filled in by the component's author
+# armorflow::wire: ZeroMQ transport, message translation (protobuf <-> plain structs), the
+# service-side protocol state machine and the coupler-side supervised peer link.
+add_library(armorflow_wire
+  src/Codec.cpp
+  src/Channel.cpp
+  src/ServiceLoop.cpp
+  src/PeerLink.cpp)
+add_library(armorflow::wire ALIAS armorflow_wire)
+target_include_directories(armorflow_wire PUBLIC include)
+target_link_libraries(armorflow_wire
+  PUBLIC armorflow::common cppzmq Threads::Threads
+  PRIVATE armorflow::proto armorflow::warnings)

@@ -1,0 +1,64 @@
+#pragma once
+// One end of a coupler <-> service connection: a ZeroMQ DEALER socket that binds (service) or
+// connects (coupler). It stamps outgoing headers (version, sender, sequence), checks incoming
+// sequence numbers (a gap or repeat is an out-of-order error), refuses frames above the expected
+// size before they are allocated (ZMQ_MAXMSGSIZE), and watches the connection with a socket
+// monitor so a vanished peer is seen at once.
+#include <zmq.hpp>
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "armorflow/wire/Codec.hpp"
+#include "armorflow/wire/Messages.hpp"
+
+namespace armorflow::wire {
+
+struct ChannelOptions {
+  Role self = Role::Unspecified;
+  std::string peerName = "peer";        // for messages: "dem_service (tcp://127.0.0.1:5601)"
+  std::int64_t maxMessageBytes = 1LL << 30;  // ZMQ_MAXMSGSIZE: larger frames are refused
+  int lingerMs = 0;
+};
+
+class Channel {
+ public:
+  enum class Mode { Bind, Connect };
+  Channel(zmq::context_t& ctx, const std::string& endpoint, Mode mode, ChannelOptions opt);
+  ~Channel();
+  Channel(const Channel&) = delete;
+  Channel& operator=(const Channel&) = delete;
+
+  // Sends m; header.sender, protocolVersion and sequence are filled in here.
+  void send(Message m);
+  // Waits up to `timeout` for one message (nothing on timeout). Throws armorflow::Error for a
+  // malformed, out-of-order or wrong-version message, naming the peer.
+  std::optional<Message> receive(std::chrono::milliseconds timeout);
+  // True once the monitor saw the peer's connection close (crash, or a refused oversized frame).
+  bool peerLost();
+  bool everConnected();
+  void setGrid(const GridSpec& g) { ctx_.grid = g; }
+  // Reset the expected incoming sequence (a new coupler connected to a waiting service).
+  void resetSequence() { lastIn_ = 0; }
+  const std::string& endpoint() const { return endpoint_; }
+  const std::string& peerName() const { return ctx_.peer; }
+  zmq::socket_t& socket() { return socket_; }
+
+ private:
+  void pollMonitor();
+  std::string endpoint_;
+  ChannelOptions opt_;
+  zmq::socket_t socket_;
+  zmq::socket_t monitor_;
+  DecodeContext ctx_;
+  std::uint64_t seqOut_ = 0, lastIn_ = 0;
+  bool connected_ = false, lost_ = false;
+};
+
+// The heartbeat endpoint is not separate: heartbeats travel on the same connection.
+// Parses "tcp://host:port" / "ipc://path"; throws a config error naming the key otherwise.
+void checkEndpoint(const std::string& endpoint, const std::string& key);
+
+}  // namespace armorflow::wire

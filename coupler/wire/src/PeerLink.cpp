@@ -1,0 +1,111 @@
+#include "armorflow/wire/PeerLink.hpp"
+
+#include "armorflow/common/Error.hpp"
+#include "armorflow/common/Log.hpp"
+
+namespace armorflow::wire {
+
+namespace {
+ChannelOptions channelOptions(const PeerOptions& o) {
+  ChannelOptions c;
+  c.self = Role::Coupler;
+  c.peerName = o.name + " (" + o.endpoint + ")";
+  c.maxMessageBytes = o.maxMessageBytes;
+  return c;
+}
+double secondsSince(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+}  // namespace
+
+PeerLink::PeerLink(zmq::context_t& ctx, PeerOptions opt)
+    : opt_(std::move(opt)),
+      channel_(ctx, opt_.endpoint, Channel::Mode::Connect, channelOptions(opt_)),
+      lastHeard_(std::chrono::steady_clock::now()),
+      waitingSince_(lastHeard_) {}
+
+void PeerLink::send(Body body, std::uint64_t step, double time) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Message m;
+  m.header.step = step;
+  m.header.time = time;
+  m.body = std::move(body);
+  channel_.send(std::move(m));
+  waitingSince_ = std::chrono::steady_clock::now();
+  lastHeard_ = std::max(lastHeard_, waitingSince_ - std::chrono::milliseconds(0));
+  exchangeSeconds_ += secondsSince(t0);
+}
+
+void PeerLink::checkAlive() {
+  if (opt_.stop && opt_.stop->load())
+    throw Error(ExitCode::Interrupted, "interrupted (SIGINT/SIGTERM) while waiting for " + opt_.name);
+  if (opt_.liveness) {
+    if (auto dead = opt_.liveness())
+      throw Error(ExitCode::ChildFailed, opt_.name + " " + *dead);
+  }
+  if (channel_.peerLost())
+    throw Error(ExitCode::Peer, opt_.name + " at " + opt_.endpoint +
+                                    " dropped the connection (it crashed, or sent a frame larger "
+                                    "than the limit of " +
+                                    std::to_string(opt_.maxMessageBytes) + " bytes)");
+  const double silent = secondsSince(lastHeard_);
+  const auto limit = gotFirst_ ? opt_.heartbeatTimeout : opt_.connectTimeout;
+  if (silent * 1000.0 > static_cast<double>(limit.count()))
+    throw Error(ExitCode::Timeout,
+                fmt() << opt_.name << " at " << opt_.endpoint << " sent nothing (no reply, no heartbeat) for "
+                      << silent << " s (limit " << static_cast<double>(limit.count()) / 1000.0
+                      << " s): it hangs or is stopped");
+}
+
+std::optional<Message> PeerLink::poll(std::chrono::milliseconds timeout) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto m = channel_.receive(timeout);
+  if (m) {
+    lastHeard_ = std::chrono::steady_clock::now();
+    if (std::holds_alternative<Heartbeat>(m->body)) return std::nullopt;
+    gotFirst_ = true;
+    exchangeSeconds_ += secondsSince(t0);  // only receive work counts, not the waiting
+    if (auto* e = std::get_if<ErrorMsg>(&m->body)) {
+      const auto code = e->code >= 1 && e->code <= 8 ? static_cast<ExitCode>(e->code) : ExitCode::Peer;
+      throw Error(code, opt_.name + " reported an error: " + e->text);
+    }
+    return m;
+  }
+  checkAlive();
+  return std::nullopt;
+}
+
+Message PeerLink::awaitAny(const char* expected) {
+  (void)expected;
+  while (true) {
+    if (auto m = poll(std::chrono::milliseconds(50))) return std::move(*m);
+  }
+}
+
+Error PeerLink::unexpected(const char* expected, const Message& m) const {
+  return peerError("protocol order violated by " + opt_.name + ": expected " + expected +
+                   ", received " + kindName(m.body));
+}
+
+std::vector<Message> awaitAll(const std::vector<PeerLink*>& peers, const char* expected) {
+  std::vector<std::optional<Message>> got(peers.size());
+  std::size_t remaining = peers.size();
+  while (remaining > 0) {
+    for (std::size_t i = 0; i < peers.size(); ++i) {
+      if (got[i]) {
+        peers[i]->checkAlive();
+        continue;
+      }
+      if (auto m = peers[i]->poll(std::chrono::milliseconds(remaining == 1 ? 50 : 5))) {
+        got[i] = std::move(m);
+        --remaining;
+      }
+    }
+  }
+  (void)expected;
+  std::vector<Message> out;
+  for (auto& g : got) out.push_back(std::move(*g));
+  return out;
+}
+
+}  // namespace armorflow::wire

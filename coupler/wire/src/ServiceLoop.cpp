@@ -1,0 +1,190 @@
+#include "armorflow/wire/ServiceLoop.hpp"
+
+#include <future>
+#include <thread>
+
+#include "armorflow/common/Error.hpp"
+#include "armorflow/common/Log.hpp"
+#include "armorflow/wire/Channel.hpp"
+
+namespace armorflow::wire {
+
+const char* serviceStateName(ServiceState s) {
+  switch (s) {
+    case ServiceState::AwaitHello: return "awaiting Hello";
+    case ServiceState::AwaitSetup: return "awaiting RunSetup";
+    case ServiceState::AwaitTimeStep: return "awaiting TimeStep or RestartRequest";
+    case ServiceState::Running: return "running";
+    case ServiceState::Finished: return "finished";
+  }
+  return "?";
+}
+
+namespace {
+
+// Which requests each state accepts (Shutdown is accepted in every state).
+const char* allowedIn(ServiceState s) {
+  switch (s) {
+    case ServiceState::AwaitHello: return "Hello";
+    case ServiceState::AwaitSetup: return "RunSetup";
+    case ServiceState::AwaitTimeStep: return "TimeStep or RestartRequest";
+    case ServiceState::Running:
+      return "Advance, OutputRequest, CheckpointRequest, RestartRequest or TimeStep";
+    default: return "nothing";
+  }
+}
+
+bool accepted(ServiceState s, const Body& b) {
+  if (std::holds_alternative<Shutdown>(b) || std::holds_alternative<Heartbeat>(b)) return true;
+  switch (s) {
+    case ServiceState::AwaitHello: return std::holds_alternative<Hello>(b);
+    case ServiceState::AwaitSetup:
+      return std::holds_alternative<RunSetup>(b) || std::holds_alternative<Hello>(b);
+    case ServiceState::AwaitTimeStep:
+      return std::holds_alternative<TimeStep>(b) || std::holds_alternative<RestartRequest>(b);
+    case ServiceState::Running:
+      return std::holds_alternative<Advance>(b) || std::holds_alternative<OutputRequest>(b) ||
+             std::holds_alternative<CheckpointRequest>(b) ||
+             std::holds_alternative<RestartRequest>(b) || std::holds_alternative<TimeStep>(b);
+    default: return false;
+  }
+}
+
+}  // namespace
+
+int runService(const ServiceOptions& opt, SolverHandler& handler) {
+  Logger log(opt.name);
+  zmq::context_t ctx(1);
+  ChannelOptions co;
+  co.self = opt.role;
+  co.peerName = "coupler";
+  co.maxMessageBytes = opt.maxMessageBytes;
+  Channel ch(ctx, opt.endpoint, Channel::Mode::Bind, co);
+  log.info("listening on " + opt.endpoint);
+
+  ServiceState state = ServiceState::AwaitHello;
+  auto lastHeard = std::chrono::steady_clock::now();
+  std::uint64_t step = 0;
+  double time = 0.0;
+
+  auto sendError = [&](ExitCode code, const std::string& text) {
+    Message e;
+    e.header.step = step;
+    e.header.time = time;
+    e.body = ErrorMsg{static_cast<std::uint32_t>(code), text, opt.name};
+    ch.send(std::move(e));
+  };
+
+  while (state != ServiceState::Finished) {
+    if (opt.stop && opt.stop->load()) {
+      log.info("stopped by signal");
+      return static_cast<int>(ExitCode::Interrupted);
+    }
+    std::optional<Message> in;
+    try {
+      in = ch.receive(std::chrono::milliseconds(200));
+    } catch (const Error& e) {
+      log.error(e.what());
+      sendError(e.code(), e.what());
+      if (state == ServiceState::AwaitHello) continue;  // a stray peer: keep waiting
+      return static_cast<int>(e.code());
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (!in) {
+      if (state != ServiceState::AwaitHello && now - lastHeard > opt.idleTimeout) {
+        log.error("no message from the coupler for " +
+                  std::to_string(static_cast<double>(opt.idleTimeout.count()) / 1000.0) + " s: it is gone; exiting");
+        return static_cast<int>(ExitCode::Timeout);
+      }
+      continue;
+    }
+    lastHeard = now;
+    Message& m = *in;
+    if (std::holds_alternative<Heartbeat>(m.body)) continue;
+    if (!accepted(state, m.body)) {
+      const std::string text = fmt() << "protocol order violated: " << opt.name << " is "
+                                     << serviceStateName(state) << " and expected "
+                                     << allowedIn(state) << ", received " << kindName(m.body);
+      log.error(text);
+      sendError(ExitCode::Peer, text);
+      continue;
+    }
+    if (std::holds_alternative<Shutdown>(m.body)) {
+      log.info("shutdown: " + std::get<Shutdown>(m.body).reason);
+      Message ack;
+      ack.header = m.header;
+      ack.body = Ack{};
+      ch.send(std::move(ack));
+      state = ServiceState::Finished;
+      break;
+    }
+    step = m.header.step;
+    time = m.header.time;
+
+    // Compute the reply on a worker thread; keep heartbeats going meanwhile.
+    auto work = std::async(std::launch::async, [&]() -> Message {
+      Message reply;
+      reply.header.step = m.header.step;
+      reply.header.time = m.header.time;
+      std::visit(
+          [&](auto& b) {
+            using T = std::decay_t<decltype(b)>;
+            if constexpr (std::is_same_v<T, Hello>) {
+              reply.body = handler.hello(b);
+            } else if constexpr (std::is_same_v<T, RunSetup>) {
+              reply.body = handler.setup(b);
+              ch.setGrid(b.grid);
+            } else if constexpr (std::is_same_v<T, TimeStep>) {
+              handler.timeStep(b);
+              reply.body = Ack{};
+            } else if constexpr (std::is_same_v<T, Advance>) {
+              AdvanceReply r = handler.advance(b, m.header);
+              reply.header.time = r.reachedTime;
+              reply.body = std::move(r);
+            } else if constexpr (std::is_same_v<T, OutputRequest>) {
+              reply.body = handler.output(b);
+            } else if constexpr (std::is_same_v<T, CheckpointRequest>) {
+              reply.body = handler.checkpoint(b);
+            } else if constexpr (std::is_same_v<T, RestartRequest>) {
+              handler.restart(b);
+              reply.body = Ack{};
+            }
+          },
+          m.body);
+      return reply;
+    });
+    const auto started = std::chrono::steady_clock::now();
+    while (work.wait_for(opt.heartbeatInterval) != std::future_status::ready) {
+      Message hb;
+      hb.header.step = step;
+      hb.header.time = time;
+      hb.body = Heartbeat{std::chrono::duration<double>(std::chrono::steady_clock::now() - started)
+                              .count()};
+      ch.send(std::move(hb));
+    }
+    try {
+      Message reply = work.get();
+      const bool wasHello = std::holds_alternative<Hello>(m.body);
+      const bool wasSetup = std::holds_alternative<RunSetup>(m.body);
+      const bool wasStep = std::holds_alternative<TimeStep>(m.body) ||
+                           std::holds_alternative<RestartRequest>(m.body);
+      ch.send(std::move(reply));
+      if (wasHello) state = ServiceState::AwaitSetup;
+      if (wasSetup) state = ServiceState::AwaitTimeStep;
+      if (wasStep && state == ServiceState::AwaitTimeStep &&
+          std::holds_alternative<TimeStep>(m.body))
+        state = ServiceState::Running;
+    } catch (const Error& e) {
+      log.error(e.what());
+      sendError(e.code(), e.what());
+    } catch (const std::exception& e) {
+      log.error(std::string("internal error: ") + e.what());
+      sendError(ExitCode::Internal, std::string("internal error in ") + opt.name + ": " + e.what());
+    }
+  }
+  // Give the last reply time to leave before the context closes.
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  return 0;
+}
+
+}  // namespace armorflow::wire
