@@ -1,0 +1,13 @@
+#pragma once
+// Configuration keys of the porosity computation (without a prefix; the DEM service merges them
+// under "dem."): porosity.method, porosity.min_porosity, porosity.smoothing_length,
+// porosity.samples_per_radius. See docs/porosity.md.
+#include "armorflow/common/Config.hpp"
+#include "armorflow/dem/Porosity.hpp"
+
+namespace armorflow::dem {
+
+void declarePorosityConfig(config::Schema& schema);
+PorositySettings readPorositySettings(const config::Config& config);
+
+}  // namespace armorflow::dem
