@@ -6,8 +6,9 @@ namespace armorflow::dem {
 
 void declarePorosityConfig(config::Schema& schema) {
   std::string doc = "porosity method:";
-  for (const auto& m : porosityMethods())
-    doc += " " + std::string(m.name) + " = " + std::string(m.description) + ";";
+  for (const auto& m : porosityMethods()) {
+    doc.append(" ").append(m.name).append(" = ").append(m.description).append(";");
+  }
   schema.choice("porosity.method", std::string("exact"), porosityMethodNames(), doc);
   schema.number(
       "porosity.min_porosity", 0.05, 1e-3, 0.9, "-",
