@@ -40,11 +40,13 @@ add_subdirectory(coupler/wire)     # armorflow::wire    ZeroMQ transport + messa
 add_subdirectory(cfd_service/forces) # armorflow::fluid_forces  fluid-particle force laws
 add_subdirectory(dem_service/engine) # armorflow::dem     DEM engine (no transport)
 add_subdirectory(cfd_service/engine) # armorflow::cfd     CFD engine (no transport)
-add_subdirectory(coupler/core)     # armorflow::coupling stage logic, run output (no transport)
-# Thin executables.
-add_subdirectory(dem_service/app)
-add_subdirectory(cfd_service/app)
-add_subdirectory(coupler/app)
+if(TARGET armorflow::dem AND TARGET armorflow::cfd AND TARGET armorflow::fluid_forces)
+  add_subdirectory(coupler/core)   # armorflow::coupling stage logic, run output (no transport)
+  # Thin executables.
+  add_subdirectory(dem_service/app)
+  add_subdirectory(cfd_service/app)
+  add_subdirectory(coupler/app)
+endif()
 
 if(ARMORFLOW_BUILD_TESTS)
   add_subdirectory(tests)

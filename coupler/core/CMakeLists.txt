@@ -1,1 +1,14 @@
-# placeholder: filled in by the component's author
+# armorflow::coupling: the coupler's logic without transport: run settings and their schema,
+# time-step planning, pre-flow criterion, child processes, run output (HDF5 + XDMF).
+add_library(armorflow_coupling
+  src/RunSettings.cpp
+  src/EngineSchemas.cpp
+  src/TimeStepPlanner.cpp
+  src/PreflowMonitor.cpp
+  src/ProcessGroup.cpp
+  src/RunOutput.cpp)
+add_library(armorflow::coupling ALIAS armorflow_coupling)
+target_include_directories(armorflow_coupling PUBLIC include)
+target_link_libraries(armorflow_coupling
+  PUBLIC armorflow::common
+  PRIVATE armorflow::dem armorflow::cfd armorflow::fluid_forces HDF5::HDF5 armorflow::warnings)

@@ -27,18 +27,18 @@ std::vector<std::string> splitKey(const std::string& key) {
 }
 
 // Navigates without creating nodes (yaml-cpp's operator[] on a non-const node would insert).
+// Note: yaml-cpp's Node::operator= assigns *into* the referenced node; rebinding uses reset().
 YAML::Node lookup(const YAML::Node& root, const std::string& key) {
-  const YAML::Node* node = &root;
-  YAML::Node holder;
+  YAML::Node cur;
+  cur.reset(root);
   for (const auto& part : splitKey(key)) {
-    if (!node->IsMap()) return YAML::Node(YAML::NodeType::Undefined);
-    const YAML::Node& n = *node;
-    YAML::Node next = n[part];
+    if (!cur.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
+    const YAML::Node& constCur = cur;
+    YAML::Node next = constCur[part];
     if (!next) return YAML::Node(YAML::NodeType::Undefined);
-    holder = next;
-    node = &holder;
+    cur.reset(next);
   }
-  return holder;
+  return cur;
 }
 
 std::string scalarText(const YAML::Node& n) {
@@ -158,14 +158,15 @@ void Document::applyOverride(const std::string& assignment) {
 
 void Document::set(const std::string& key, const YAML::Node& value) {
   const auto parts = splitKey(key);
-  YAML::Node node = root_;
+  YAML::Node node;
+  node.reset(root_);
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
     YAML::Node child = node[parts[i]];
     if (!child.IsMap()) {
       node[parts[i]] = YAML::Node(YAML::NodeType::Map);
-      child = node[parts[i]];
+      child.reset(node[parts[i]]);
     }
-    node = child;
+    node.reset(child);
   }
   node[parts.back()] = value;
 }
@@ -176,14 +177,24 @@ std::string Document::where(const std::string& key) const {
   for (const auto& [k, text] : overridden_) {
     if (key == k || key.rfind(k + ".", 0) == 0) return text;
   }
-  // The deepest existing node along the key gives the line.
-  std::string prefix;
+  // The line of the deepest existing key along the path (the key itself, not its value, so a
+  // section's line is where its name stands).
   int line = -1;
+  YAML::Node cur;
+  cur.reset(root_);
   for (const auto& part : splitKey(key)) {
-    prefix = prefix.empty() ? part : prefix + "." + part;
-    YAML::Node n = lookup(root_, prefix);
-    if (!n) break;
-    if (n.Mark().line >= 0) line = n.Mark().line + 1;
+    if (!cur.IsMap()) break;
+    bool found = false;
+    for (auto it = cur.begin(); it != cur.end(); ++it) {
+      if (it->first.IsScalar() && it->first.Scalar() == part) {
+        if (it->first.Mark().line >= 0) line = it->first.Mark().line + 1;
+        YAML::Node next = it->second;
+        cur.reset(next);
+        found = true;
+        break;
+      }
+    }
+    if (!found) break;
   }
   return file_ + (line > 0 ? ":" + std::to_string(line) : "");
 }

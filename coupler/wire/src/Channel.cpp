@@ -2,28 +2,12 @@
 
 #include <atomic>
 #include <cstring>
-#include <regex>
 
 #include "armorflow/common/Error.hpp"
 
 namespace armorflow::wire {
 namespace {
 std::atomic<int> g_monitorId{0};
-}
-
-void checkEndpoint(const std::string& endpoint, const std::string& key) {
-  static const std::regex tcp(R"(^tcp://([A-Za-z0-9_.\-]+|\*|\[[0-9a-fA-F:]+\]):([0-9]{1,5})$)");
-  static const std::regex ipc(R"(^ipc://[^\s]+$)");
-  std::smatch m;
-  if (std::regex_match(endpoint, m, tcp)) {
-    const int port = std::stoi(m[2]);
-    if (port < 1 || port > 65535)
-      throw configError("key '" + key + "' = '" + endpoint + "': port must be in [1, 65535]");
-    return;
-  }
-  if (std::regex_match(endpoint, ipc)) return;
-  throw configError("key '" + key + "' = '" + endpoint +
-                    "': expected an endpoint tcp://HOST:PORT or ipc://PATH");
 }
 
 Channel::Channel(zmq::context_t& ctx, const std::string& endpoint, Mode mode, ChannelOptions opt)

@@ -418,6 +418,7 @@ std::vector<zmq::message_t> encode(const Message& m) {
           x->set_warnings(b.warnings);
           x->set_stable_time_step(b.stableTimeStep);
           x->set_kinetic_energy(b.kineticEnergy);
+          x->set_compute_seconds(b.computeSeconds);
           if (b.particles) writeParticles(w, *b.particles);
           if (b.forces) writeForces(w, *b.forces);
           if (b.flow) writeFlow(w, *b.flow);
@@ -581,6 +582,7 @@ Message decode(std::vector<zmq::message_t>& frames, const DecodeContext& ctx) {
       b.warnings = x.warnings();
       b.stableTimeStep = x.stable_time_step();
       b.kineticEnergy = x.kinetic_energy();
+      b.computeSeconds = x.compute_seconds();
       if (!std::isfinite(b.residual) || !std::isfinite(b.maxVelocity) ||
           !std::isfinite(b.kineticEnergy))
         throw numericalError("non-finite residual, velocity or kinetic energy reported by " +

@@ -57,8 +57,5 @@ class Channel {
   bool connected_ = false, lost_ = false;
 };
 
-// The heartbeat endpoint is not separate: heartbeats travel on the same connection.
-// Parses "tcp://host:port" / "ipc://path"; throws a config error naming the key otherwise.
-void checkEndpoint(const std::string& endpoint, const std::string& key);
 
 }  // namespace armorflow::wire

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "armorflow/common/GridSpec.hpp"
+#include "armorflow/common/NamedArray.hpp"
 
 namespace armorflow::wire {
 
@@ -64,15 +65,7 @@ struct ProbeData {
   std::vector<double> k;  // may be empty
 };
 
-// A named output array for the run's HDF5 (OutputReply).
-struct NamedArray {
-  std::string name;
-  std::string unit;
-  std::string location;                // "cell", "particle", "ball", "probe"
-  std::vector<std::uint64_t> shape;    // e.g. {n, 3}
-  std::vector<double> values;          // float64 arrays
-  std::vector<std::uint64_t> ids;      // uint64 arrays (values empty then)
-};
+using armorflow::NamedArray;  // output arrays (armorflow/common/NamedArray.hpp)
 
 struct Hello {
   std::string couplerName, couplerVersion;
@@ -118,6 +111,7 @@ struct AdvanceReply {
   double reachedTime = 0;
   std::uint32_t iterations = 0;
   double residual = 0, maxVelocity = 0, stableTimeStep = 0, kineticEnergy = 0;
+  double computeSeconds = 0;  // s of wall time spent computing
   std::uint64_t warnings = 0;
   std::optional<ParticleData> particles;  // from the DEM
   std::optional<ForceData> forces;        // from the CFD (two-way)

@@ -1,0 +1,477 @@
+#include "armorflow/coupler/Conductor.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include "armorflow/common/Error.hpp"
+#include "armorflow/common/Log.hpp"
+#include "armorflow/coupling/PreflowMonitor.hpp"
+#include "armorflow/coupling/ProcessGroup.hpp"
+#include "armorflow/coupling/RunOutput.hpp"
+#include "armorflow/coupling/TimeStepPlanner.hpp"
+#include "armorflow/wire/PeerLink.hpp"
+
+namespace armorflow::coupler {
+namespace fs = std::filesystem;
+using namespace armorflow::wire;
+using coupling::RunSettings;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+std::string resolveProgram(const std::string& prog, const std::string& exeDir) {
+  if (prog.find('/') != std::string::npos) return prog;
+  const fs::path beside = fs::path(exeDir) / prog;
+  if (fs::exists(beside)) return beside.string();
+  return prog;  // execvp searches PATH
+}
+
+std::string autoEndpoint(const std::string& runDir, const std::string& name) {
+  std::string p = fs::absolute(fs::path(runDir) / (name + ".sock")).string();
+  if (p.size() > 100)  // ipc paths are limited to 107 bytes by sockaddr_un
+    p = "/tmp/armorflow-" + std::to_string(::getpid()) + "-" + name + ".sock";
+  return "ipc://" + p;
+}
+
+// Expected largest message: particle arrays (~15 doubles per particle) and cell arrays
+// (~11 doubles per cell), with generous headroom; oversized frames are refused by ZeroMQ
+// before they are allocated.
+std::int64_t messageLimit(const RunSettings& s, std::uint64_t particles) {
+  if (s.maxMessageBytes > 0) return s.maxMessageBytes;
+  const double cells = static_cast<double>(s.grid.cellCount());
+  const double bytes = 8.0 * (3.0 * cells + 3.0 * static_cast<double>(std::max<std::uint64_t>(particles, 1000)) * 4.0);
+  return static_cast<std::int64_t>(std::max(64.0e6, 4.0 * bytes));
+}
+
+class Group {
+ public:
+  Group(const RunSettings& s, const config::Document& doc, const RunOptions& o)
+      : s_(s), doc_(doc), o_(o), log_("coupler") {}
+  RunSummary run();
+
+ private:
+  void start();
+  void handshake();
+  void agreeTimeSteps();
+  void runFlowStep(std::size_t k);
+  // One coupling step of `stage` to `target`: requests to the CFD and DEM per the scheme.
+  void step(Stage stage, double target, double inlet, bool newStage);
+  void checkClock(const PeerLink& p, double reached, double target) const;
+  void output(bool force);
+  void progress(const char* stage, bool force);
+  void shutdownPeers(const std::string& reason);
+  PeerOptions peerOptions(const coupling::ServiceSettings& svc, Role role, std::size_t childIndex,
+                          bool launched);
+
+  const RunSettings& s_;
+  const config::Document& doc_;
+  const RunOptions& o_;
+  Logger log_;
+  zmq::context_t ctx_{1};
+  coupling::ProcessGroup children_;
+  std::unique_ptr<PeerLink> dem_, cfd_;
+  std::unique_ptr<coupling::RunOutput> out_;
+  SetupReply demSetup_, cfdSetup_;
+  coupling::TimeStepChoice ts_;
+  double t_ = 0;
+  std::uint64_t step_ = 0;
+  std::optional<ParticleData> demState_;
+  std::optional<ForceData> forces_;
+  AdvanceReply lastCfd_, lastDem_;
+  double nextOutput_ = 0;
+  std::uint64_t outputIndex_ = 0;
+  Clock::time_point wallStart_ = Clock::now(), lastProgress_{};
+  double demSeconds_ = 0, cfdSeconds_ = 0, demCompute_ = 0, cfdCompute_ = 0;
+  double plannedEnd_ = 0;
+  Stage stage_ = Stage::Unspecified;
+  double inlet_ = 0;
+};
+
+PeerOptions Group::peerOptions(const coupling::ServiceSettings& svc, Role role,
+                               std::size_t childIndex, bool launched) {
+  PeerOptions p;
+  p.name = svc.name;
+  p.endpoint = svc.endpoint;
+  p.role = role;
+  p.heartbeatTimeout = std::chrono::milliseconds(static_cast<long>(s_.heartbeatTimeout * 1000));
+  p.connectTimeout = std::chrono::milliseconds(static_cast<long>(s_.startupTimeout * 1000));
+  p.maxMessageBytes = messageLimit(s_, 100000);
+  p.stop = o_.stop;
+  if (launched) p.liveness = [this, childIndex] { return children_.deathOf(childIndex); };
+  return p;
+}
+
+void Group::start() {
+  fs::create_directories(fs::path(o_.runDir) / "logs");
+  {
+    std::ofstream cfg(fs::path(o_.runDir) / "config.yaml");
+    cfg << "# resolved configuration of this run (source: " << s_.file << ")\n" << doc_.dump();
+  }
+  auto prepare = [&](coupling::ServiceSettings svc, Role role) {
+    if (svc.endpoint == "auto") svc.endpoint = autoEndpoint(o_.runDir, role == Role::Dem ? "dem" : "cfd");
+    std::size_t index = 0;
+    if (svc.launch) {
+      std::vector<std::string> argv = svc.command;
+      argv[0] = resolveProgram(argv[0], o_.executableDir);
+      argv.push_back("--listen");
+      argv.push_back(svc.endpoint);
+      const std::string logFile = (fs::path(o_.runDir) / "logs" / (svc.name + ".log")).string();
+      index = children_.launch(svc.name, argv, logFile);
+      log_.info("launched " + svc.name + " (pid " + std::to_string(children_.child(index).pid) +
+                ") on " + svc.endpoint + ", log " + logFile);
+    } else {
+      log_.info("connecting to " + svc.name + " at " + svc.endpoint);
+    }
+    return std::make_unique<PeerLink>(ctx_, peerOptions(svc, role, index, svc.launch));
+  };
+  dem_ = prepare(s_.dem, Role::Dem);
+  cfd_ = prepare(s_.cfd, Role::Cfd);
+  out_ = std::make_unique<coupling::RunOutput>(o_.runDir, s_.name, s_.grid, doc_.dump());
+}
+
+void Group::handshake() {
+  Hello h{"armorflow", "0.1.0", Role::Dem};
+  dem_->send(h, 0, s_.startTime);
+  h.expectedRole = Role::Cfd;
+  cfd_->send(h, 0, s_.startTime);
+  auto replies = awaitAll({dem_.get(), cfd_.get()}, "HelloReply");
+  const Role expected[2] = {Role::Dem, Role::Cfd};
+  PeerLink* peers[2] = {dem_.get(), cfd_.get()};
+  for (int i = 0; i < 2; ++i) {
+    auto* r = std::get_if<HelloReply>(&replies[static_cast<std::size_t>(i)].body);
+    if (!r)
+      throw peerError("protocol order violated by " + peers[i]->name() + ": expected HelloReply, received " +
+                      kindName(replies[static_cast<std::size_t>(i)].body));
+    if (r->role != expected[i])
+      throw peerError(peers[i]->name() + " at " + peers[i]->options().endpoint + " is a " +
+                      roleName(r->role) + " solver, expected a " + roleName(expected[i]) + " solver");
+    std::string caps;
+    for (const auto& c : r->capabilities) caps += (caps.empty() ? "" : ", ") + c;
+    log_.info(peers[i]->name() + ": " + r->solverName + " " + r->solverVersion + " [" + caps + "]");
+  }
+  RunSetup setup;
+  setup.grid = s_.grid;
+  setup.startTime = s_.startTime;
+  setup.endTime = s_.plannedEndTime();
+  setup.maxInletVelocity = s_.maxInletVelocity();
+  setup.forceConfigYaml = s_.forceYaml;
+  setup.gravity = s_.gravity;
+  setup.fluidDensity = s_.fluidDensity;
+  setup.fluidViscosity = s_.fluidViscosity;
+  setup.runId = s_.name;
+  setup.heartbeatInterval = s_.heartbeatInterval;
+  setup.solverConfigYaml = s_.demYaml;
+  dem_->send(setup, 0, s_.startTime);
+  setup.solverConfigYaml = s_.cfdYaml;
+  cfd_->send(setup, 0, s_.startTime);
+  replies = awaitAll({dem_.get(), cfd_.get()}, "SetupReply");
+  for (int i = 0; i < 2; ++i) {
+    auto* r = std::get_if<SetupReply>(&replies[static_cast<std::size_t>(i)].body);
+    if (!r)
+      throw peerError("protocol order violated by " + peers[i]->name() + ": expected SetupReply, received " +
+                      kindName(replies[static_cast<std::size_t>(i)].body));
+    (i == 0 ? demSetup_ : cfdSetup_) = *r;
+  }
+  dem_->setGrid(s_.grid);
+  cfd_->setGrid(s_.grid);
+  if (demSetup_.particleCount == 0) log_.warning("the DEM reports no particles");
+  log_.info(fmt() << "DEM: " << demSetup_.particleCount << " particles, stable step "
+                  << demSetup_.stableTimeStep << " s; CFD: " << s_.grid.cellCount()
+                  << " cells, stable step " << cfdSetup_.stableTimeStep << " s, "
+                  << cfdSetup_.probeNames.size() << " probes");
+  out_->setProbes(cfdSetup_.probeNames, cfdSetup_.probePositions);
+}
+
+void Group::agreeTimeSteps() {
+  double tau = 0;
+  if (demSetup_.particleCount > 0 && demSetup_.minParticleDiameter > 0)
+    tau = coupling::particleRelaxationTime(demSetup_.minParticleDiameter,
+                                           demSetup_.minParticleDensity, s_.fluidDensity,
+                                           s_.fluidViscosity, s_.maxInletVelocity());
+  ts_ = coupling::chooseTimeSteps(demSetup_.stableTimeStep, cfdSetup_.stableTimeStep, tau, s_.rules);
+  log_.info(ts_.explanation);
+  TimeStep msg{ts_.demTimeStep, ts_.cfdTimeStep, ts_.interval,
+               static_cast<std::uint32_t>(ts_.substeps)};
+  dem_->send(msg, 0, t_);
+  cfd_->send(msg, 0, t_);
+  awaitAll({dem_.get(), cfd_.get()}, "Ack");
+}
+
+void Group::checkClock(const PeerLink& p, double reached, double target) const {
+  if (std::fabs(reached - target) > 1e-9 * std::max(1.0, std::fabs(target)))
+    throw peerError(fmt() << "clock mismatch in coupling step " << step_ << ": " << p.name()
+                          << " reached t = " << reached << " s, expected " << target
+                          << " s (both solvers must end each step at the same time)");
+}
+
+void Group::step(Stage stage, double target, double inlet, bool newStage) {
+  stage_ = stage;
+  inlet_ = inlet;
+  ++step_;
+  Advance toCfd{stage, target, inlet, newStage, std::nullopt, std::nullopt, std::nullopt};
+  Advance toDem{stage, target, inlet, newStage, std::nullopt, std::nullopt, std::nullopt};
+  const bool coupled = stage == Stage::TwoWay;
+  if ((coupled || (stage == Stage::PreFlow && newStage)) && demState_) toCfd.particles = demState_;
+
+  auto demReply = [&](Message m) {
+    auto* r = std::get_if<AdvanceReply>(&m.body);
+    if (!r) throw peerError("protocol order violated by dem_service: expected AdvanceReply, received " + std::string(kindName(m.body)));
+    checkClock(*dem_, r->reachedTime, target);
+    if (r->particles) {
+      if (r->particles->porosity.size() != s_.grid.cellCount())
+        throw peerError(fmt() << "dem_service sent porosity for " << r->particles->porosity.size()
+                              << " cells, the grid has " << s_.grid.cellCount());
+      demState_ = std::move(r->particles);
+    }
+    demCompute_ += r->computeSeconds;
+    lastDem_ = std::move(*r);
+  };
+  auto cfdReply = [&](Message m) {
+    auto* r = std::get_if<AdvanceReply>(&m.body);
+    if (!r) throw peerError("protocol order violated by cfd_service: expected AdvanceReply, received " + std::string(kindName(m.body)));
+    checkClock(*cfd_, r->reachedTime, target);
+    if (coupled) {
+      if (!r->forces) throw peerError("cfd_service sent no particle forces in a two-way step");
+      if (demState_ && r->forces->size() != demState_->size())
+        throw peerError(fmt() << "cfd_service sent forces for " << r->forces->size()
+                              << " particles, the DEM has " << demState_->size());
+      forces_ = std::move(r->forces);
+    }
+    cfdCompute_ += r->computeSeconds;
+    if (r->probes) out_->addProbeSample(target, r->probes->velocity, r->probes->pressure);
+    lastCfd_ = std::move(*r);
+  };
+
+  const bool parallel = s_.scheme == "parallel" && !(coupled && !forces_);
+  if (coupled && !parallel) {
+    // Staggered: the CFD advances with the DEM's latest porosity and returns the forces on the
+    // particles; then the DEM advances under those forces.
+    auto t0 = Clock::now();
+    cfd_->send(toCfd, step_, t_);
+    cfdReply(awaitAll({cfd_.get()}, "AdvanceReply")[0]);
+    cfdSeconds_ += since(t0);
+    toDem.forces = forces_;
+    t0 = Clock::now();
+    dem_->send(toDem, step_, t_);
+    demReply(awaitAll({dem_.get()}, "AdvanceReply")[0]);
+    demSeconds_ += since(t0);
+  } else {
+    if (coupled) toDem.forces = forces_;  // parallel: forces of the previous step
+    if (stage == Stage::OneWay && newStage) {
+      // The frozen flow comes from the CFD's reply to the first one-way request.
+      const auto t0 = Clock::now();
+      cfd_->send(toCfd, step_, t_);
+      cfdReply(awaitAll({cfd_.get()}, "AdvanceReply")[0]);
+      cfdSeconds_ += since(t0);
+      if (!lastCfd_.flow) throw peerError("cfd_service sent no flow field for the one-way stage");
+      toDem.flow = std::move(lastCfd_.flow);
+      const auto t1 = Clock::now();
+      dem_->send(toDem, step_, t_);
+      demReply(awaitAll({dem_.get()}, "AdvanceReply")[0]);
+      demSeconds_ += since(t1);
+    } else {
+      const auto t0 = Clock::now();
+      cfd_->send(toCfd, step_, t_);
+      dem_->send(toDem, step_, t_);
+      auto r = awaitAll({dem_.get(), cfd_.get()}, "AdvanceReply");
+      const double dt = since(t0);
+      demReply(std::move(r[0]));
+      cfdReply(std::move(r[1]));
+      // Concurrent: attribute the wall time by the solvers' own compute shares.
+      const double a = lastDem_.computeSeconds, b = lastCfd_.computeSeconds;
+      demSeconds_ += a + b > 0 ? dt * a / (a + b) : dt / 2;
+      cfdSeconds_ += a + b > 0 ? dt * b / (a + b) : dt / 2;
+    }
+  }
+  t_ = target;
+  coupling::StepRecord rec;
+  rec.time = t_;
+  rec.step = step_;
+  rec.stage = static_cast<int>(stage);
+  rec.inletVelocity = inlet;
+  rec.demKineticEnergy = lastDem_.kineticEnergy;
+  rec.cfdResidual = lastCfd_.residual;
+  rec.cfdIterations = lastCfd_.iterations;
+  rec.cfdMaxVelocity = lastCfd_.maxVelocity;
+  rec.wallTime = since(wallStart_);
+  out_->addStep(rec);
+  output(false);
+  progress(stageName(stage), false);
+}
+
+void Group::output(bool force) {
+  if (!force && t_ + 1e-12 < nextOutput_) return;
+  if (s_.outputInterval <= 0 && !force) return;
+  std::vector<NamedArray> demArrays, cfdArrays;
+  if (s_.outputParticles) {
+    dem_->send(OutputRequest{outputIndex_}, step_, t_);
+    demArrays = dem_->await<OutputReply>("OutputReply").arrays;
+  }
+  if (s_.outputFields) {
+    cfd_->send(OutputRequest{outputIndex_}, step_, t_);
+    cfdArrays = cfd_->await<OutputReply>("OutputReply").arrays;
+  }
+  out_->writeSnapshot(t_, step_, static_cast<int>(stage_), demArrays, cfdArrays);
+  ++outputIndex_;
+  while (nextOutput_ <= t_ + 1e-12) nextOutput_ += std::max(s_.outputInterval, 1e-12);
+}
+
+void Group::progress(const char* stage, bool force) {
+  const double wall = since(wallStart_);
+  if (!force && std::chrono::duration<double>(Clock::now() - lastProgress_).count() < s_.progressInterval)
+    return;
+  lastProgress_ = Clock::now();
+  const double total = plannedEnd_ - s_.startTime;
+  const double frac = total > 0 ? std::min(1.0, (t_ - s_.startTime) / total) : 1.0;
+  const double eta = frac > 0 ? wall * (1 - frac) / frac : 0.0;
+  char line[400];
+  std::snprintf(line, sizeof line,
+                "[%-8s] t = %9.4f / %.4f s  step %6llu  dt_cfd %.3e s  dt_dem %.3e s x %ld  "
+                "U_in %.3f m/s  wall %8.1f s  ETA %8.1f s (upper bound)",
+                stage, t_, plannedEnd_, static_cast<unsigned long long>(step_), ts_.cfdTimeStep,
+                ts_.demTimeStep, ts_.substeps, inlet_, wall, eta);
+  std::cout << line << std::endl;
+}
+
+void Group::runFlowStep(std::size_t k) {
+  const auto& fstep = s_.steps[k];
+  log_.info(fmt() << "flow step " << k + 1 << " of " << s_.steps.size() << ": "
+                  << fstep.velocity << " m/s for " << fstep.duration << " s");
+  if (s_.preflow.enabled && s_.preflow.maxTime > 0) {
+    coupling::PreflowMonitor mon(s_.preflow, t_);
+    bool first = true;
+    const double start = t_;
+    while (true) {
+      // The DEM is held, so the pre-flow may use the CFD's own (larger) stable step.
+      double dt = std::max(ts_.interval, std::min(lastCfd_.stableTimeStep > 0 ? lastCfd_.stableTimeStep
+                                                                           : cfdSetup_.stableTimeStep,
+                                                 cfdSetup_.stableTimeStep));
+      dt = std::min(dt, start + s_.preflow.maxTime - t_);
+      if (dt <= 1e-12) break;
+      step(Stage::PreFlow, t_ + dt, fstep.velocity, first);
+      first = false;
+      if (mon.update(t_, lastCfd_.residual, lastCfd_.probes ? lastCfd_.probes->velocity : std::vector<Vec3>{}))
+        break;
+    }
+    log_.info("pre-flow: " + mon.reason());
+  }
+  const auto stepsFor = [&](double duration) {
+    return static_cast<long>(std::llround(duration / ts_.interval));
+  };
+  const double base = t_;
+  if (s_.oneWay && s_.oneWayDuration > 0) {
+    const long n = std::max(1L, stepsFor(s_.oneWayDuration));
+    for (long i = 1; i <= n; ++i) step(Stage::OneWay, base + static_cast<double>(i) * ts_.interval, fstep.velocity, i == 1);
+  }
+  const double base2 = t_;
+  const long n2 = stepsFor(fstep.duration);
+  forces_.reset();
+  for (long i = 1; i <= n2; ++i)
+    step(Stage::TwoWay, base2 + static_cast<double>(i) * ts_.interval, fstep.velocity, i == 1);
+  if (s_.settleDuration > 0) {
+    const double base3 = t_;
+    const long n3 = std::max(1L, stepsFor(s_.settleDuration));
+    for (long i = 1; i <= n3; ++i) step(Stage::Settle, base3 + static_cast<double>(i) * ts_.interval, 0.0, i == 1);
+  }
+  output(true);
+}
+
+void Group::shutdownPeers(const std::string& reason) {
+  for (PeerLink* p : {dem_.get(), cfd_.get()}) {
+    if (!p) continue;
+    try {
+      p->send(Shutdown{reason}, step_, t_);
+    } catch (...) {
+    }
+  }
+  // Wait briefly for the acknowledgements (a dead peer just times out).
+  const auto end = Clock::now() + std::chrono::milliseconds(1500);
+  bool demDone = !dem_, cfdDone = !cfd_;
+  while ((!demDone || !cfdDone) && Clock::now() < end) {
+    for (auto* pair : {&demDone, &cfdDone}) {
+      PeerLink* p = pair == &demDone ? dem_.get() : cfd_.get();
+      if (*pair) continue;
+      try {
+        auto m = p->channel().receive(std::chrono::milliseconds(20));
+        if (m && std::holds_alternative<Ack>(m->body)) *pair = true;
+      } catch (...) {
+        *pair = true;
+      }
+    }
+  }
+}
+
+RunSummary Group::run() {
+  RunSummary sum;
+  t_ = s_.startTime;
+  plannedEnd_ = s_.plannedEndTime();
+  nextOutput_ = t_;
+  try {
+    start();
+    handshake();
+    agreeTimeSteps();
+    // The DEM's initial state (held pre-flow request to the current time: nothing moves).
+    dem_->send(Advance{Stage::PreFlow, t_, 0.0, true, {}, {}, {}}, 0, t_);
+    auto r = dem_->await<AdvanceReply>("AdvanceReply");
+    checkClock(*dem_, r.reachedTime, t_);
+    if (!r.particles) throw peerError("dem_service sent no initial porosity and particle states");
+    demState_ = std::move(r.particles);
+    lastDem_ = r;
+    for (std::size_t k = 0; k < s_.steps.size(); ++k) runFlowStep(k);
+    progress("done", true);
+    shutdownPeers("run complete");
+    out_->flush();
+    children_.stopAll(std::chrono::milliseconds(3000));
+    sum.message = "run complete";
+  } catch (const Error& e) {
+    sum.exitCode = static_cast<int>(e.code());
+    sum.message = e.what();
+    log_.error(e.what());
+    shutdownPeers(std::string("coupler stopping: ") + e.what());
+    children_.stopAll(std::chrono::milliseconds(500));
+    if (out_) {
+      try {
+        out_->flush();
+      } catch (const std::exception& ex) {
+        log_.error(std::string("could not flush the output: ") + ex.what());
+      }
+    }
+  }
+  sum.wallSeconds = since(wallStart_);
+  const double exch = (dem_ ? dem_->exchangeSeconds() : 0) + (cfd_ ? cfd_->exchangeSeconds() : 0);
+  // Exchange = time in the coupled steps not spent computing in either solver (encode, transfer,
+  // decode on both sides, latency), measured from the coupler's side.
+  sum.exchangeSeconds = std::max(0.0, demSeconds_ + cfdSeconds_ - demCompute_ - cfdCompute_);
+  sum.demSeconds = demSeconds_;
+  sum.cfdSeconds = cfdSeconds_;
+  sum.couplingSteps = step_;
+  sum.simulatedTime = t_ - s_.startTime;
+  // Status file: what happened, for scripts and for a person opening the run directory later.
+  std::ofstream st(fs::path(o_.runDir) / "status.txt");
+  st << "exit_code: " << sum.exitCode << "\nmessage: " << sum.message << "\nwall_seconds: "
+     << sum.wallSeconds << "\ndem_seconds: " << demSeconds_ << "\ncfd_seconds: " << cfdSeconds_
+     << "\ndem_compute_seconds: " << demCompute_ << "\ncfd_compute_seconds: " << cfdCompute_
+     << "\ncoupler_codec_seconds: " << exch << "\nexchange_seconds: " << sum.exchangeSeconds
+     << "\ncoupling_steps: " << step_
+     << "\nsimulated_seconds: " << sum.simulatedTime << "\n";
+  return sum;
+}
+
+}  // namespace
+
+RunSummary runCoupled(const RunSettings& settings, const config::Document& doc,
+                      const RunOptions& options) {
+  Group g(settings, doc, options);
+  return g.run();
+}
+
+}  // namespace armorflow::coupler

@@ -1,0 +1,103 @@
+// armorflow: the coupler command. Subcommands: check (validate only), run (launch or connect to
+// the services and run the coupled stages). Exit codes: README.md "Exit codes".
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <csignal>
+#include <ctime>
+#include <filesystem>
+#include <iostream>
+#include <unistd.h>
+
+#include "armorflow/common/Config.hpp"
+#include "armorflow/common/Error.hpp"
+#include "armorflow/coupler/Conductor.hpp"
+#include "armorflow/coupling/RunSettings.hpp"
+
+namespace {
+std::atomic<bool> g_stop{false};
+extern "C" void onSignal(int) { g_stop = true; }
+
+std::string executableDir() {
+  std::error_code ec;
+  auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string(".") : p.parent_path().string();
+}
+
+std::string defaultRunDir(const std::string& name) {
+  char stamp[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
+  return "runs/" + name + "-" + stamp;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  using armorflow::ExitCode;
+  CLI::App app{"ArmorFlow: coupled DEM-CFD simulation of armor-stone revetments"};
+  app.require_subcommand(1);
+  std::string configPath, outDir;
+  std::vector<std::string> sets;
+
+  auto* check = app.add_subcommand("check", "validate a configuration; start nothing");
+  check->add_option("config", configPath, "configuration file (YAML)")->required();
+  check->add_option("--set", sets, "override a key: --set dem.contact.kn=1e8 (repeatable)");
+
+  auto* run = app.add_subcommand("run", "run the coupled process group");
+  run->add_option("config", configPath, "configuration file (YAML)")->required();
+  run->add_option("--out", outDir, "run directory (default runs/NAME-DATE-TIME)");
+  run->add_option("--set", sets, "override a key: --set dem.contact.kn=1e8 (repeatable)");
+
+  auto* schema = app.add_subcommand("schema", "print every configuration key as a Markdown table");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : static_cast<int>(ExitCode::Usage);
+  }
+
+  try {
+    if (schema->parsed()) {
+      std::cout << armorflow::coupling::runSchema("armorflow").reference("Configuration keys");
+      return 0;
+    }
+    const auto doc = armorflow::config::Document::load(configPath, sets);
+    const auto settings = armorflow::coupling::readRunSettings(doc);
+    if (check->parsed()) {
+      std::cout << configPath << ": valid (" << settings.steps.size() << " flow steps, "
+                << settings.grid.cellCount() << " cells, up to " << settings.plannedEndTime()
+                << " s simulated)\n";
+      return 0;
+    }
+    std::signal(SIGINT, onSignal);
+    std::signal(SIGTERM, onSignal);
+    std::signal(SIGPIPE, SIG_IGN);
+    armorflow::coupler::RunOptions opt;
+    opt.runDir = outDir.empty() ? defaultRunDir(settings.name) : outDir;
+    opt.executableDir = executableDir();
+    opt.stop = &g_stop;
+    const auto sum = armorflow::coupler::runCoupled(settings, doc, opt);
+    const auto dir = std::filesystem::absolute(opt.runDir).string();
+    if (sum.exitCode == 0) {
+      std::cout << "\nrun complete: " << sum.couplingSteps << " coupling steps, "
+                << sum.simulatedTime << " s simulated in " << sum.wallSeconds << " s wall "
+                << "(DEM " << sum.demSeconds << " s, CFD " << sum.cfdSeconds << " s, exchange "
+                << sum.exchangeSeconds << " s = "
+                << (sum.wallSeconds > 0 ? 100.0 * sum.exchangeSeconds / sum.wallSeconds : 0.0)
+                << " %)\nresults: " << dir << "/results.h5 (open " << dir
+                << "/results.xmf in ParaView); logs: " << dir << "/logs/\n";
+    } else {
+      std::cerr << "armorflow: error (exit code " << sum.exitCode << "): " << sum.message
+                << "\nwhat was written so far: " << dir << "/results.h5; logs: " << dir
+                << "/logs/\n";
+    }
+    return sum.exitCode;
+  } catch (const armorflow::Error& e) {
+    std::cerr << "armorflow: error: " << e.what() << "\n";
+    return static_cast<int>(e.code());
+  } catch (const std::exception& e) {
+    std::cerr << "armorflow: internal error: " << e.what() << "\n";
+    return static_cast<int>(ExitCode::Internal);
+  }
+}

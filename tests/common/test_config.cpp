@@ -1,0 +1,134 @@
+// Config documents, --set overrides and schema validation: every message names file:line, key,
+// value and what was expected.
+#include <gtest/gtest.h>
+
+#include "armorflow/common/Config.hpp"
+#include "armorflow/common/Error.hpp"
+
+using namespace armorflow;
+using namespace armorflow::config;
+
+namespace {
+Schema demoSchema() {
+  Schema s;
+  s.number("dem.contact.kn", 1e8, 1.0, 1e12, "N/m", "normal stiffness");
+  s.integer("dem.threads", 2L, 1L, 64L, "threads");
+  s.boolean("dem.rolling", false, "rolling resistance");
+  s.choice("dem.model", std::string("linear"), {"linear", "rrlinear"}, "contact model");
+  s.vector3("grid.spacing", std::nullopt, 1e-5, 10.0, "m", "cell size");
+  Schema step;
+  step.number("velocity", std::nullopt, -20, 20, "m/s", "inlet");
+  step.number("duration", std::nullopt, 0, 1e6, "s", "time");
+  s.list("flow.steps", step, 1, 10, "schedule");
+  return s;
+}
+const char* kGood =
+    "dem:\n  contact:\n    kn: 2.0e8\n  threads: 2\n  model: rrlinear\n"
+    "grid:\n  spacing: [0.1, 0.1, 0.1]\n"
+    "flow:\n  steps:\n    - {velocity: 1.0, duration: 40}\n";
+
+std::string firstIssue(const std::string& text, const std::vector<std::string>& sets = {}) {
+  const auto doc = Document::fromString(text, "case.yaml", sets);
+  const auto issues = validate(doc, demoSchema());
+  return issues.empty() ? std::string() : issues.front().message;
+}
+}  // namespace
+
+TEST(Config, ValidDocumentReadsTypedValuesAndDefaults) {
+  const auto doc = Document::fromString(kGood, "case.yaml");
+  const Schema s = demoSchema();
+  ASSERT_TRUE(validate(doc, s).empty());
+  const Config c(doc, s);
+  EXPECT_DOUBLE_EQ(c.number("dem.contact.kn"), 2.0e8);
+  EXPECT_EQ(c.integer("dem.threads"), 2);
+  EXPECT_FALSE(c.boolean("dem.rolling"));  // default
+  EXPECT_EQ(c.string("dem.model"), "rrlinear");
+  EXPECT_EQ(c.vector3("grid.spacing")[2], 0.1);
+  ASSERT_EQ(c.listItems("flow.steps").size(), 1u);
+  EXPECT_EQ(itemNumber(c.listItems("flow.steps")[0], "duration"), 40.0);
+}
+
+TEST(Config, OutOfRangeNamesFileLineKeyValueAndRange) {
+  const std::string msg = firstIssue(std::string(kGood) + "", {});
+  EXPECT_TRUE(msg.empty());
+  const std::string bad =
+      "dem:\n  contact:\n    kn: -5\n"
+      "grid:\n  spacing: [0.1, 0.1, 0.1]\nflow:\n  steps:\n    - {velocity: 1, duration: 1}\n";
+  const std::string m = firstIssue(bad);
+  EXPECT_NE(m.find("case.yaml:3"), std::string::npos) << m;
+  EXPECT_NE(m.find("dem.contact.kn"), std::string::npos) << m;
+  EXPECT_NE(m.find("'-5'"), std::string::npos) << m;
+  EXPECT_NE(m.find("[1, 1e+12] (N/m)"), std::string::npos) << m;
+}
+
+TEST(Config, UnknownKeySuggestsTheClosestOne) {
+  const std::string bad = std::string(kGood) + "dem_x: 1\n";
+  auto doc = Document::fromString(
+      "dem:\n  contakt:\n    kn: 1\ngrid:\n  spacing: [1,1,1]\nflow:\n  steps:\n    - {velocity: 1, duration: 1}\n",
+      "case.yaml");
+  const auto issues = validate(doc, demoSchema());
+  ASSERT_FALSE(issues.empty());
+  EXPECT_NE(issues[0].message.find("unknown key 'dem.contakt'"), std::string::npos) << issues[0].message;
+  EXPECT_NE(issues[0].message.find("did you mean 'contact'"), std::string::npos) << issues[0].message;
+  EXPECT_NE(issues[0].message.find("case.yaml:2"), std::string::npos) << issues[0].message;
+}
+
+TEST(Config, ChoiceListsTheValidNames) {
+  const std::string m = firstIssue(std::string(kGood), {"dem.model=hertz"});
+  EXPECT_NE(m.find("--set dem.model=hertz"), std::string::npos) << m;
+  EXPECT_NE(m.find("one of: linear, rrlinear"), std::string::npos) << m;
+}
+
+TEST(Config, SetOverridesAnyKeyAndIsParsedAsYaml) {
+  const auto doc = Document::fromString(kGood, "case.yaml",
+                                        {"dem.contact.kn=3e8", "grid.spacing=[0.2, 0.2, 0.2]"});
+  const Schema s = demoSchema();
+  ASSERT_TRUE(validate(doc, s).empty());
+  const Config c(doc, s);
+  EXPECT_DOUBLE_EQ(c.number("dem.contact.kn"), 3e8);
+  EXPECT_DOUBLE_EQ(c.vector3("grid.spacing")[0], 0.2);
+  EXPECT_EQ(doc.where("dem.contact.kn"), "--set dem.contact.kn=3e8");
+}
+
+TEST(Config, MissingRequiredKeyAndBadListItem) {
+  const auto doc = Document::fromString("flow:\n  steps:\n    - {velocity: 99}\n", "c.yaml");
+  const auto issues = validate(doc, demoSchema());
+  std::string all;
+  for (const auto& i : issues) all += i.message + "\n";
+  EXPECT_NE(all.find("'grid.spacing' is required"), std::string::npos) << all;
+  EXPECT_NE(all.find("flow.steps[0].velocity"), std::string::npos) << all;
+  EXPECT_NE(all.find("flow.steps[0].duration' is required"), std::string::npos) << all;
+}
+
+TEST(Config, WrongTypesAreRefused) {
+  EXPECT_NE(firstIssue(kGood, {"dem.threads=2.5"}).find("not an integer"), std::string::npos);
+  EXPECT_NE(firstIssue(kGood, {"dem.rolling=maybe"}).find("true or false"), std::string::npos);
+  EXPECT_NE(firstIssue(kGood, {"grid.spacing=[1, 2]"}).find("wrong length"), std::string::npos);
+  EXPECT_NE(firstIssue(kGood, {"dem.contact.kn=abc"}).find("not a number"), std::string::npos);
+}
+
+TEST(Config, ValidateOrThrowCollectsEveryProblemWithConfigExitCode) {
+  const auto doc = Document::fromString("dem:\n  threads: 0\n  model: x\n", "c.yaml");
+  try {
+    validateOrThrow(doc, demoSchema());
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::Config);
+    const std::string m = e.what();
+    EXPECT_NE(m.find("dem.threads"), std::string::npos);
+    EXPECT_NE(m.find("dem.model"), std::string::npos);
+    EXPECT_NE(m.find("grid.spacing"), std::string::npos);
+  }
+}
+
+TEST(Config, BrokenYamlNamesTheLine) {
+  try {
+    Document::fromString("a: 1\nb: [1, 2\n", "broken.yaml");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("broken.yaml:"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("not valid YAML"), std::string::npos);
+  }
+  EXPECT_THROW(Document::fromString(kGood, "x", {"novalue"}), Error);
+  EXPECT_THROW(Document::load("/nonexistent/file.yaml"), Error);
+}

@@ -1,0 +1,241 @@
+// Codec: every message round-trips; every malformed input is refused with a message that names
+// the peer and what is wrong; a NaN is reported with its particle id or cell and the time.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "armorflow/common/Error.hpp"
+#include "armorflow/v1/coupling.pb.h"
+#include "armorflow/wire/Codec.hpp"
+
+using namespace armorflow;
+using namespace armorflow::wire;
+
+namespace {
+GridSpec grid() {
+  GridSpec g;
+  g.counts = {4, 3, 2};
+  g.spacing = Vec3(0.1, 0.1, 0.1);
+  return g;
+}
+ParticleData particles(std::size_t n) {
+  ParticleData p;
+  const auto cells = grid().cellCount();
+  p.porosity.assign(cells, 0.7);
+  p.solidVelocity.assign(cells, Vec3(0.1, 0, 0));
+  for (std::size_t i = 0; i < n; ++i) {
+    p.id.push_back(100 + i);
+    p.position.emplace_back(0.01 * static_cast<double>(i), 0.2, 0.1);
+    p.velocity.emplace_back(1, 2, 3);
+    p.angularVelocity.emplace_back(0, 0, 1);
+    p.volume.push_back(1e-3);
+    p.diameter.push_back(0.12);
+    p.density.push_back(2650);
+  }
+  return p;
+}
+Message roundTrip(const Message& m, DecodeContext ctx = {}) {
+  auto frames = encode(m);
+  return decode(frames, ctx);
+}
+std::string decodeError(std::vector<zmq::message_t>& frames, DecodeContext ctx = {}) {
+  try {
+    decode(frames, ctx);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(Codec, AdvanceWithParticlesRoundTripsExactly) {
+  Message m;
+  m.header.step = 7;
+  m.header.time = 1.25;
+  m.header.sequence = 3;
+  m.body = Advance{Stage::TwoWay, 1.5, 1.7, false, particles(5), std::nullopt, std::nullopt};
+  DecodeContext ctx;
+  ctx.grid = grid();
+  const Message r = roundTrip(m, ctx);
+  EXPECT_EQ(r.header.step, 7u);
+  EXPECT_EQ(r.header.time, 1.25);
+  EXPECT_EQ(r.header.protocolVersion, kProtocolVersion);
+  const auto& a = std::get<Advance>(r.body);
+  EXPECT_EQ(a.stage, Stage::TwoWay);
+  EXPECT_EQ(a.inletVelocity, 1.7);
+  ASSERT_TRUE(a.particles);
+  EXPECT_EQ(a.particles->id, particles(5).id);
+  EXPECT_EQ(a.particles->position[3], particles(5).position[3]);
+  EXPECT_EQ(a.particles->porosity.size(), grid().cellCount());
+  EXPECT_FALSE(a.forces);
+}
+
+TEST(Codec, LargeArraysTravelAsRawFramesWithoutPerElementOverhead) {
+  Message m;
+  m.body = AdvanceReply{};
+  auto& r = std::get<AdvanceReply>(m.body);
+  ForceData f;
+  const std::size_t n = 10000;
+  for (std::size_t i = 0; i < n; ++i) f.id.push_back(i);
+  f.total = f.drag = f.pressureGradient = f.buoyancy = f.extension = f.torque =
+      std::vector<Vec3>(n, Vec3(1, 2, 3));
+  r.forces = f;
+  auto frames = encode(m);
+  std::size_t payload = 0;
+  for (std::size_t i = 1; i < frames.size(); ++i) payload += frames[i].size();
+  // 6 vector arrays * 3 doubles + 1 id array: exactly the bytes of the values.
+  EXPECT_EQ(payload, n * 8 * (6 * 3 + 1));
+  EXPECT_LT(frames[0].size(), 600u);  // the envelope only describes the arrays
+  const Message back = decode(frames, {});
+  EXPECT_EQ(std::get<AdvanceReply>(back.body).forces->torque[n - 1], Vec3(1, 2, 3));
+}
+
+TEST(Codec, EveryBodyKindRoundTrips) {
+  std::vector<Body> bodies = {
+      Hello{"armorflow", "0.1", Role::Dem},
+      HelloReply{"dem", "1", Role::Dem, {"two_way", "checkpoint"}},
+      RunSetup{},
+      SetupReply{1e-4, 10, 24, 0.05, 2300, {"030-080"}, {Vec3(1, 2, 3)}},
+      TimeStep{1e-5, 1e-3, 1e-3, 100},
+      Ack{},
+      OutputRequest{3},
+      CheckpointRequest{"ckpt"},
+      CheckpointReply{"ckpt", "dem-v1", {1, 2, 3}},
+      RestartRequest{"ckpt", {9, 8}},
+      Heartbeat{0.5},
+      Shutdown{"done"},
+      ErrorMsg{6, "NaN", "dem_service"}};
+  std::get<RunSetup>(bodies[2]).grid = grid();
+  for (const auto& b : bodies) {
+    Message m;
+    m.body = b;
+    const Message r = roundTrip(m);
+    EXPECT_EQ(r.body.index(), b.index()) << kindName(b);
+  }
+  Message m;
+  m.body = SetupReply{1e-4, 10, 24, 0.05, 2300, {"030-080"}, {Vec3(1, 2, 3)}};
+  EXPECT_EQ(std::get<SetupReply>(roundTrip(m).body).probePositions[0], Vec3(1, 2, 3));
+  m.body = CheckpointReply{"t", "f", {1, 2, 3}};
+  EXPECT_EQ(std::get<CheckpointReply>(roundTrip(m).body).state, (std::vector<std::uint8_t>{1, 2, 3}));
+  OutputReply o;
+  o.arrays.push_back({"porosity", "1", "cell", {24}, std::vector<double>(24, 0.5), {}});
+  o.arrays.push_back({"id", "1", "particle", {2}, {}, {5, 6}});
+  o.arrays.push_back({"velocity", "m/s", "particle", {2, 3}, {1, 2, 3, 4, 5, 6}, {}});
+  m.body = o;
+  const auto back = std::get<OutputReply>(roundTrip(m).body);
+  ASSERT_EQ(back.arrays.size(), 3u);
+  EXPECT_EQ(back.arrays[1].ids, (std::vector<std::uint64_t>{5, 6}));
+  EXPECT_EQ(back.arrays[2].shape, (std::vector<std::uint64_t>{2, 3}));
+  EXPECT_EQ(back.arrays[2].unit, "m/s");
+}
+
+TEST(Codec, GarbageIsRefusedNamingThePeer) {
+  std::vector<zmq::message_t> frames;
+  frames.emplace_back(std::string("\xff\xff\xff garbage bytes"));
+  DecodeContext ctx;
+  ctx.peer = "cfd_service (ipc://x)";
+  const std::string e = decodeError(frames, ctx);
+  EXPECT_NE(e.find("malformed message from cfd_service (ipc://x)"), std::string::npos) << e;
+}
+
+TEST(Codec, VersionMismatchNamesBothVersions) {
+  armorflow::v1::Envelope env;
+  env.mutable_header()->set_protocol_version(99);
+  env.mutable_heartbeat();
+  std::string s;
+  env.SerializeToString(&s);
+  std::vector<zmq::message_t> frames;
+  frames.emplace_back(s.data(), s.size());
+  DecodeContext ctx;
+  ctx.peer = "dem_service";
+  const std::string e = decodeError(frames, ctx);
+  EXPECT_NE(e.find("speaks version 99"), std::string::npos) << e;
+  EXPECT_NE(e.find("this program speaks version 1"), std::string::npos) << e;
+}
+
+TEST(Codec, ShapeSizeAndFrameErrorsAreRefused) {
+  Message m;
+  m.body = Advance{Stage::TwoWay, 1, 1, false, particles(3), std::nullopt, std::nullopt};
+  {
+    auto frames = encode(m);
+    frames.pop_back();  // one described frame missing
+    EXPECT_NE(decodeError(frames).find("refers to frame"), std::string::npos);
+  }
+  {
+    auto frames = encode(m);
+    frames.emplace_back(std::string("extra"));
+    EXPECT_NE(decodeError(frames).find("not described"), std::string::npos);
+  }
+  {
+    auto frames = encode(m);
+    frames[3] = zmq::message_t(std::string("short"));  // particle_id frame with a wrong size
+    EXPECT_NE(decodeError(frames).find("bytes"), std::string::npos);
+  }
+  {
+    DecodeContext ctx;
+    GridSpec other = grid();
+    other.counts = {5, 5, 5};
+    ctx.grid = other;
+    auto frames = encode(m);
+    EXPECT_NE(decodeError(frames, ctx).find("rows, expected 125"), std::string::npos);
+  }
+}
+
+TEST(Codec, NaNIsReportedWithParticleIdOrCellAndTime) {
+  auto p = particles(4);
+  p.velocity[2].y() = std::nan("");
+  Message m;
+  m.header.time = 12.5;
+  AdvanceReply reply;
+  reply.stage = Stage::TwoWay;
+  reply.reachedTime = 12.5;
+  reply.particles = p;
+  m.body = reply;
+  {
+    auto frames = encode(m);
+    try {
+      decode(frames, {});
+      FAIL();
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ExitCode::Numerical);
+      const std::string s = e.what();
+      EXPECT_NE(s.find("particle_velocity"), std::string::npos) << s;
+      EXPECT_NE(s.find("particle id 102"), std::string::npos) << s;
+      EXPECT_NE(s.find("t = 12.5 s"), std::string::npos) << s;
+    }
+  }
+  p = particles(4);
+  p.porosity[grid().index(2, 1, 1)] = INFINITY;
+  std::get<AdvanceReply>(m.body).particles = p;
+  DecodeContext ctx;
+  ctx.grid = grid();
+  auto frames = encode(m);
+  try {
+    decode(frames, ctx);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::Numerical);
+    EXPECT_NE(std::string(e.what()).find("cell (2, 1, 1)"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Codec, PhysicallyInvalidValuesAreRefused) {
+  auto p = particles(2);
+  p.porosity[0] = 1.5;
+  Message m;
+  m.body = Advance{Stage::TwoWay, 1, 1, false, p, std::nullopt, std::nullopt};
+  auto frames = encode(m);
+  EXPECT_NE(decodeError(frames).find("expected a value in [0, 1]"), std::string::npos);
+  p = particles(2);
+  p.volume[1] = -1;
+  std::get<Advance>(m.body).particles = p;
+  frames = encode(m);
+  EXPECT_NE(decodeError(frames).find("particle id 101"), std::string::npos);
+}
+
+TEST(Codec, PackedRepeatedDoublesMatchRawValues) {
+  std::vector<double> v(1000);
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::sin(static_cast<double>(i));
+  EXPECT_EQ(decodePackedDoubles(encodePackedDoubles(v)), v);
+}
