@@ -1,0 +1,61 @@
+#pragma once
+// Settings of the fluid-particle force model: a plain struct (filled from the config by
+// readForceSettings, or directly by tests and tools). Units SI. Field names follow the config keys
+// (docs/forces.md), e.g. addedMass.coefficient ↔ "added_mass.coefficient".
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "armorflow/common/GridSpec.hpp"
+#include "armorflow/fluid/Interpolation.hpp"
+
+namespace armorflow::fluid {
+
+// A plane wall for the wall correction: a point on it and the normal pointing into the fluid.
+struct WallPlane {
+  Vec3 point = Vec3::Zero();   // m
+  Vec3 normal{0.0, 0.0, 1.0};  // unit normal into the fluid (normalised on use)
+};
+
+struct ForceSettings {
+  std::string dragLaw = "di_felice";  // a name from dragLawRegistry()
+  double dragCorrectionFactor = 1.0;  // -, multiplies drag and turbulent drag (calibration)
+  InterpolationMethod interpolation = InterpolationMethod::Centre;
+  // Porosity below this is raised to it for the force laws (and counted): the laws are not
+  // meant for ε → 0 and the seed paper's model became unstable below ≈ 0.2.
+  double minPorosity = 0.2;
+  bool pressureGradient = true;  // −V ∇p_d
+  bool buoyancy = true;          // −ρ V g
+
+  struct Lift {
+    bool enabled = false;  // Saffman–Mei
+  } lift;
+  struct AddedMass {
+    bool enabled = false;
+    double coefficient = 0.5;  // C_m, - (0.5 for an isolated sphere)
+  } addedMass;
+  struct History {
+    bool enabled = false;
+    double window = 0.1;            // s, length of the history kept
+    std::size_t maxSamples = 1000;  // per particle; the oldest are dropped beyond it
+  } history;
+  struct WallCorrection {
+    bool enabled = false;
+    std::vector<WallPlane> walls;  // the nearest wall is used
+    double minGap = 0.01;          // -, gap (h − a)/a is clamped to at least this
+  } wallCorrection;
+  struct TurbulentDispersion {
+    bool enabled = false;
+    double correlationTime = 0.05;  // s, Lagrangian correlation time T_L of u'
+    std::uint64_t seed = 20240611;  // RNG seed (counter-based: seed, particle id, draw)
+  } turbulentDispersion;
+  struct RotationalDrag {
+    bool enabled = false;  // Stokes rotational torque
+  } rotationalDrag;
+};
+
+// Throws armorflow::Error(Config) naming the first bad field, its value and what was expected.
+void validateForceSettings(const ForceSettings& settings);
+
+}  // namespace armorflow::fluid

@@ -1,0 +1,44 @@
+#include "armorflow/fluid/ForceSettings.hpp"
+
+#include <cmath>
+
+#include "armorflow/common/Error.hpp"
+#include "armorflow/common/Log.hpp"
+#include "armorflow/fluid/DragLawRegistry.hpp"
+
+namespace armorflow::fluid {
+namespace {
+void require(bool ok, const char* field, double value, const char* expected) {
+  if (!ok)
+    throw configError(fmt() << "force settings: '" << field << "' = " << value << ": expected "
+                            << expected);
+}
+}  // namespace
+
+void validateForceSettings(const ForceSettings& s) {
+  findDragLaw(s.dragLaw);  // throws with the list of valid names
+  require(std::isfinite(s.dragCorrectionFactor) && s.dragCorrectionFactor >= 0.0,
+          "drag.correction_factor", s.dragCorrectionFactor, "a finite number >= 0");
+  require(s.minPorosity > 0.0 && s.minPorosity <= 1.0, "min_porosity", s.minPorosity,
+          "a number in (0, 1]");
+  require(std::isfinite(s.addedMass.coefficient) && s.addedMass.coefficient >= 0.0,
+          "added_mass.coefficient", s.addedMass.coefficient, "a finite number >= 0");
+  require(s.history.window > 0.0 && std::isfinite(s.history.window), "history.window",
+          s.history.window, "a finite time > 0 s");
+  require(s.history.maxSamples >= 2, "history.max_samples",
+          static_cast<double>(s.history.maxSamples), "an integer >= 2");
+  require(s.wallCorrection.minGap > 0.0 && std::isfinite(s.wallCorrection.minGap),
+          "wall_correction.min_gap", s.wallCorrection.minGap, "a finite number > 0");
+  for (const auto& w : s.wallCorrection.walls) {
+    require(w.point.allFinite(), "wall_correction.walls[].point", w.point.norm(),
+            "3 finite numbers");
+    require(w.normal.allFinite() && w.normal.norm() > 0.0, "wall_correction.walls[].normal",
+            w.normal.norm(), "a finite non-zero vector");
+  }
+  require(s.turbulentDispersion.correlationTime > 0.0 &&
+              std::isfinite(s.turbulentDispersion.correlationTime),
+          "turbulent_dispersion.correlation_time", s.turbulentDispersion.correlationTime,
+          "a finite time > 0 s");
+}
+
+}  // namespace armorflow::fluid

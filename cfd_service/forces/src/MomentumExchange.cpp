@@ -1,0 +1,44 @@
+#include "armorflow/fluid/MomentumExchange.hpp"
+
+#include "armorflow/common/Error.hpp"
+#include "armorflow/common/Log.hpp"
+
+namespace armorflow::fluid {
+
+std::vector<Vec3> momentumSourceOnGrid(const GridSpec& grid,
+                                       const std::vector<ParticleState>& particles,
+                                       const std::vector<ParticleForce>& forces,
+                                       InterpolationMethod method, MomentumSourceStats* stats) {
+  if (particles.size() != forces.size())
+    throw Error(ExitCode::Internal, fmt() << "momentumSourceOnGrid: " << particles.size()
+                                          << " particles but " << forces.size() << " forces");
+  MomentumSourceStats local;
+  std::vector<Vec3> source(grid.cellCount(), Vec3::Zero());
+  for (std::size_t n = 0; n < particles.size(); ++n) {
+    if (particles[n].id != forces[n].id)
+      throw Error(ExitCode::Internal, fmt() << "momentumSourceOnGrid: entry " << n
+                                            << " has particle id " << particles[n].id
+                                            << " but force id " << forces[n].id);
+    const Vec3 reaction = -exchangedForce(forces[n]);
+    const auto stencil = stencilAt(grid, particles[n].position, method);
+    if (!stencil) {
+      ++local.outsideGrid;
+      if (reaction.squaredNorm() > 0.0) ++local.droppedNonZero;
+      continue;
+    }
+    for (int s = 0; s < stencil->size; ++s) {
+      const auto su = static_cast<std::size_t>(s);
+      source[stencil->cell[su]] += stencil->weight[su] * reaction;
+    }
+  }
+  if (local.droppedNonZero > 0) {
+    static const Logger log("fluid.exchange");
+    log.warning((fmt() << local.droppedNonZero
+                       << " particle(s) outside the grid carried a fluid force; not deposited")
+                    .str());
+  }
+  if (stats) *stats = local;
+  return source;
+}
+
+}  // namespace armorflow::fluid

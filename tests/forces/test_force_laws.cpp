@@ -1,0 +1,169 @@
+// Non-drag force laws against analytic results. Tolerances stated per check.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "armorflow/fluid/DragLaws.hpp"
+#include "armorflow/fluid/ForceLaws.hpp"
+
+using namespace armorflow;
+using namespace armorflow::fluid;
+
+namespace {
+constexpr double kRho = 1000.0, kMu = 1e-3;
+constexpr double kPi = std::numbers::pi;
+}  // namespace
+
+TEST(PressureAndBuoyancy, Definitions) {
+  const double v = 2e-3;
+  const Vec3 f = pressureGradientForce(v, Vec3(100.0, 0.0, -50.0));
+  EXPECT_DOUBLE_EQ(f.x(), -0.2);
+  EXPECT_DOUBLE_EQ(f.z(), 0.1);
+  // Archimedes: weight of the displaced water, upwards.
+  const Vec3 b = buoyancyForce(v, kRho, Vec3(0, 0, -9.81));
+  EXPECT_DOUBLE_EQ(b.z(), kRho * v * 9.81);
+}
+
+TEST(SaffmanMeiLift, SaffmanLimitAndDirection) {
+  // Saffman (1965): F = 6.46 μ a² V √(κ/ν) for a sphere of radius a lagging a shear flow of rate κ
+  // by V; Mei's correction → 1 as Re_p → 0. Shear u = (κ z, 0, 0): ω = (0, κ, 0); a particle
+  // slower than the fluid (w along +x) is lifted towards +z (the faster fluid).
+  const double d = 1e-4, a = d / 2, kappa = 10.0, V = 1e-7;  // Re_p = 1e-5
+  const Vec3 f = saffmanMeiLiftForce(d, kRho, kMu, Vec3(V, 0, 0), Vec3(0, kappa, 0));
+  const double saffman = 6.46 * kMu * a * a * V * std::sqrt(kappa / (kMu / kRho));
+  // 1.615 = 6.46/4 exactly; at Re_p = 1e-5, β = 5000 Mei's C = 1 + 2.2e-5: tolerance 1e-4.
+  EXPECT_NEAR(f.z(), saffman, 1e-4 * saffman);
+  EXPECT_GT(f.z(), 0.0);
+  EXPECT_NEAR(f.x(), 0.0, 1e-30);
+  EXPECT_NEAR(f.y(), 0.0, 1e-30);
+  // A particle faster than the fluid is pushed the other way.
+  EXPECT_LT(saffmanMeiLiftForce(d, kRho, kMu, Vec3(-V, 0, 0), Vec3(0, kappa, 0)).z(), 0.0);
+  // No shear or no slip: no lift.
+  EXPECT_EQ(saffmanMeiLiftForce(d, kRho, kMu, Vec3(V, 0, 0), Vec3::Zero()).norm(), 0.0);
+}
+
+TEST(SaffmanMeiLift, MeiCorrectionByHand) {
+  // Re_p = 10, Re_s = 5 → β = 0.25: C = (1 − 0.3314·0.5) e^(−1) + 0.3314·0.5 (tol 1e-14).
+  EXPECT_NEAR(meiLiftCorrection(10.0, 5.0), (1 - 0.1657) * std::exp(-1.0) + 0.1657, 1e-14);
+  // Re_p = 100, Re_s = 50 → β = 0.25: C = 0.0524 √25 = 0.262.
+  EXPECT_NEAR(meiLiftCorrection(100.0, 50.0), 0.262, 1e-14);
+  EXPECT_DOUBLE_EQ(meiLiftCorrection(0.0, 1.0), 1.0);
+}
+
+TEST(AddedMass, UniformlyAcceleratingSphereInQuiescentFluid) {
+  // Exact: F = −C_m ρ V a with C_m = 1/2 (potential flow).
+  const double v = sphereVolume(0.05), acc = 3.0;
+  const Vec3 f = addedMassForce(0.5, v, kRho, Vec3::Zero(), Vec3(acc, 0, 0));
+  EXPECT_DOUBLE_EQ(f.x(), -0.5 * kRho * v * acc);
+}
+
+TEST(BassetHistory, StepChangeDecaysAsInverseSqrtTime) {
+  // w jumps from 0 to W over one interval h at t = 0: the exact Basset force for a step is
+  // F = K W / √t; the piecewise-linear ramp gives K W · 2(√t − √(t − h))/h = K W/√t (1 + h/(4t) +
+  // ...). At t ≥ 100 h the relative difference is below 0.3 %.
+  const double d = 1e-3, W = 0.01, h = 1e-4;
+  const double K = bassetCoefficient(d, kRho, kMu);
+  EXPECT_NEAR(K, 1.5 * d * d * std::sqrt(kPi * kRho * kMu), 1e-18);
+  std::vector<double> t{0.0};
+  std::vector<Vec3> w{Vec3::Zero()};
+  std::vector<double> force;
+  for (int n = 1; n <= 1600; ++n) {
+    t.push_back(n * h);
+    w.push_back(Vec3(W, 0, 0));
+    if (n == 100 || n == 400 || n == 1600) {
+      const double F = bassetHistoryForce(d, kRho, kMu, t, w).x();
+      EXPECT_NEAR(F, K * W / std::sqrt(t.back()), 3e-3 * K * W / std::sqrt(t.back()));
+      force.push_back(F);
+    }
+  }
+  // ∝ 1/√t: quadrupling t halves the force (to 0.2 %).
+  EXPECT_NEAR(force[1] / force[0], 0.5, 1e-3);
+  EXPECT_NEAR(force[2] / force[1], 0.5, 1e-3);
+}
+
+TEST(BassetHistory, LinearRampIsIntegratedExactly) {
+  // w = α τ: ∫ α/√(t−τ) dτ from 0 to t = 2 α √t, exact for any (non-uniform) sampling.
+  const double alpha = 2.0;
+  std::vector<double> t{0.0, 0.1, 0.15, 0.4, 0.41, 1.0};
+  std::vector<Vec3> w;
+  for (double x : t) w.push_back(Vec3(0, alpha * x, 0));
+  EXPECT_NEAR(bassetHistoryIntegral(t, w).y(), 2 * alpha * std::sqrt(1.0), 1e-14);
+}
+
+TEST(WallCorrection, FarFromTheWallTendsToOne) {
+  // Far field: λ⊥ = 1 + 9/8 (a/h) + O((a/h)²) (Lorentz) and λ∥ = 1 + 9/16 (a/h) + O((a/h)²).
+  for (double ratio : {100.0, 1000.0}) {
+    EXPECT_NEAR(brennerNormalFactor(ratio), 1.0 + 9.0 / 8.0 / ratio, 2.0 / (ratio * ratio));
+    EXPECT_NEAR(faxenParallelFactor(ratio), 1.0 + 9.0 / 16.0 / ratio, 1.0 / (ratio * ratio));
+  }
+  EXPECT_NEAR(brennerNormalFactor(1e6), 1.0, 2e-6);
+  EXPECT_NEAR(faxenParallelFactor(1e6), 1.0, 1e-6);
+}
+
+TEST(WallCorrection, BrennerTableValues) {
+  // Brenner (1961) Table 1 (α = arcosh(h/a) → λ): 1.0 → 3.036, 2.0 → 1.413, 3.0 → 1.125 (as
+  // printed, 3 decimals: tolerance 6e-4 absolute); 0.5 → 9.252 (tolerance 1e-3).
+  EXPECT_NEAR(brennerNormalFactor(std::cosh(0.5)), 9.252, 1e-3);
+  EXPECT_NEAR(brennerNormalFactor(std::cosh(1.0)), 3.036, 6e-4);
+  EXPECT_NEAR(brennerNormalFactor(std::cosh(2.0)), 1.413, 6e-4);
+  EXPECT_NEAR(brennerNormalFactor(std::cosh(3.0)), 1.125, 6e-4);
+  // Near contact: lubrication λ⊥ → a / (h − a) (leading order; within 20 % at gap 1e-2 a).
+  const double gap = 1e-2;
+  EXPECT_NEAR(brennerNormalFactor(1.0 + gap) * gap, 1.0, 0.2);
+  // Faxén at h = 2a: 1 / (1 − 9/32 + 1/64 − 45/4096 − 1/512) (tol 1e-14 relative).
+  EXPECT_NEAR(faxenParallelFactor(2.0), 1.0 / (1 - 9.0 / 32 + 1.0 / 64 - 45.0 / 4096 - 1.0 / 512),
+              1e-14);
+}
+
+TEST(Turbulence, NormalGeneratorStatistics) {
+  // 3 × 40000 draws: mean 0 ± 0.02, variance 1 ± 0.03 (≥ 4 standard errors), components
+  // uncorrelated ± 0.03; deterministic in (seed, id, draw).
+  const int n = 40000;
+  Vec3 sum = Vec3::Zero(), sq = Vec3::Zero();
+  double xy = 0;
+  for (int i = 0; i < n; ++i) {
+    const Vec3 z =
+        standardNormal3(7, static_cast<std::uint64_t>(i % 97), static_cast<std::uint64_t>(i));
+    sum += z;
+    sq += z.cwiseProduct(z);
+    xy += z.x() * z.y();
+  }
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_NEAR(sum[c] / n, 0.0, 0.02);
+    EXPECT_NEAR(sq[c] / n, 1.0, 0.03);
+  }
+  EXPECT_NEAR(xy / n, 0.0, 0.03);
+  EXPECT_EQ(standardNormal3(1, 2, 3), standardNormal3(1, 2, 3));
+  EXPECT_NE(standardNormal3(1, 2, 3), standardNormal3(1, 2, 4));
+  EXPECT_NEAR(turbulentVelocityScale(1.5), 1.0, 1e-15);
+}
+
+TEST(Turbulence, OrnsteinUhlenbeckKeepsUnitVarianceAndCorrelation) {
+  // Stationary OU: variance stays 1; lag-one correlation exp(−Δt/T) (tol 0.02, 20000 paths).
+  const int n = 20000;
+  const double dt = 0.01, T = 0.05, a = std::exp(-dt / T);
+  double var = 0, corr = 0;
+  for (int i = 0; i < n; ++i) {
+    const auto id = static_cast<std::uint64_t>(i);
+    const Vec3 z0 = standardNormal3(3, id, 0);
+    Vec3 z = z0;
+    for (std::uint64_t s = 1; s <= 5; ++s)
+      z = ornsteinUhlenbeckStep(z, dt, T, standardNormal3(3, id, s));
+    var += z.squaredNorm() / 3;
+    const Vec3 z1 = ornsteinUhlenbeckStep(z0, dt, T, standardNormal3(3, id, 99));
+    corr += z0.dot(z1) / 3;
+  }
+  EXPECT_NEAR(var / n, 1.0, 0.02);
+  EXPECT_NEAR(corr / n, a, 0.02);
+}
+
+TEST(RotationalDrag, StokesTorque) {
+  // T = −8 π μ a³ Ω in a fluid at rest (Happel & Brenner), a = d/2.
+  const double d = 2e-3, omega = 5.0;
+  const Vec3 t = rotationalDragTorque(d, kMu, Vec3(0, 0, omega), Vec3::Zero());
+  EXPECT_NEAR(t.z(), -8 * kPi * kMu * std::pow(d / 2, 3) * omega, 1e-20);
+  // Co-rotating with the fluid (Ω = ω/2): no torque.
+  EXPECT_NEAR(rotationalDragTorque(d, kMu, Vec3(0, 0, 1), Vec3(0, 0, 2)).norm(), 0.0, 1e-20);
+}

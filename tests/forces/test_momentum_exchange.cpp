@@ -1,0 +1,132 @@
+// Reaction on the fluid: momentum conservation of the exchange to round-off, for both stencils.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "armorflow/common/Error.hpp"
+#include "armorflow/fluid/DragLaws.hpp"
+#include "armorflow/fluid/MomentumExchange.hpp"
+#include "armorflow/fluid/ParticleForceModel.hpp"
+
+using namespace armorflow;
+using namespace armorflow::fluid;
+
+namespace {
+GridSpec grid435() {
+  GridSpec g;
+  g.origin = Vec3(-1.0, 0.5, 0.0);
+  g.spacing = Vec3(0.25, 0.4, 0.3);
+  g.counts = {4, 3, 5};
+  return g;
+}
+Vec3 randomVec(std::mt19937_64& rng, double scale) {
+  std::uniform_real_distribution<double> u(-scale, scale);
+  return {u(rng), u(rng), u(rng)};
+}
+}  // namespace
+
+TEST(MomentumExchange, TotalIsEqualAndOppositeToRoundOff) {
+  // 500 particles anywhere in (and some outside) the grid with random force parts. Sum over cells
+  // + Σ exchangedForce (particles inside) = 0 to 1e-13 of Σ |F| (round-off); buoyancy and
+  // pressure-gradient parts must not appear in the source.
+  const GridSpec g = grid435();
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> ux(-1.1, 0.1), uy(0.45, 1.75), uz(-0.05, 1.55);
+  std::vector<ParticleState> particles;
+  std::vector<ParticleForce> forces;
+  for (std::uint64_t i = 0; i < 500; ++i) {
+    ParticleState p;
+    p.id = i;
+    p.position = Vec3(ux(rng), uy(rng), uz(rng));
+    particles.push_back(p);
+    ParticleForce f;
+    f.id = i;
+    f.drag = randomVec(rng, 10);
+    f.lift = randomVec(rng, 1);
+    f.addedMass = randomVec(rng, 2);
+    f.history = randomVec(rng, 0.5);
+    f.turbulent = randomVec(rng, 3);
+    f.buoyancy = randomVec(rng, 100);
+    f.pressureGradient = randomVec(rng, 100);
+    forces.push_back(f);
+  }
+  for (auto method : {InterpolationMethod::Centre, InterpolationMethod::Trilinear}) {
+    MomentumSourceStats stats;
+    const auto source = momentumSourceOnGrid(g, particles, forces, method, &stats);
+    ASSERT_EQ(source.size(), g.cellCount());
+    Vec3 sum = Vec3::Zero(), particleSum = Vec3::Zero();
+    double scale = 0;
+    for (const auto& s : source) sum += s;
+    std::size_t inside = 0;
+    for (std::size_t i = 0; i < particles.size(); ++i) {
+      if (!g.cellOf(particles[i].position)) continue;
+      ++inside;
+      particleSum += exchangedForce(forces[i]);
+      scale += exchangedForce(forces[i]).norm();
+    }
+    EXPECT_EQ(stats.outsideGrid, particles.size() - inside);
+    EXPECT_GT(stats.outsideGrid, 0u);
+    EXPECT_LT((sum + particleSum).norm(), 1e-13 * scale) << toString(method);
+  }
+}
+
+TEST(MomentumExchange, CentreDepositsInOwnCellTrilinearSpreads) {
+  const GridSpec g = grid435();
+  ParticleState p;
+  p.id = 3;
+  p.position = g.cellCentre(1, 1, 2) + Vec3(0.05, 0.0, 0.0);
+  ParticleForce f;
+  f.id = 3;
+  f.drag = Vec3(1.0, 0.0, 0.0);
+  const auto c = momentumSourceOnGrid(g, {p}, {f}, InterpolationMethod::Centre);
+  EXPECT_EQ(c[g.index(1, 1, 2)], Vec3(-1.0, 0.0, 0.0));
+  const auto t = momentumSourceOnGrid(g, {p}, {f}, InterpolationMethod::Trilinear);
+  // 0.05 of a 0.25 cell towards i = 2: weights 0.8 / 0.2 (tol 1e-15).
+  EXPECT_NEAR(t[g.index(1, 1, 2)].x(), -0.8, 1e-15);
+  EXPECT_NEAR(t[g.index(2, 1, 2)].x(), -0.2, 1e-15);
+}
+
+TEST(MomentumExchange, ModelForcesConserveMomentum) {
+  // Through the model: drag + lift + added mass + turbulent from a sheared flow.
+  ForceSettings s;
+  s.interpolation = InterpolationMethod::Trilinear;
+  s.lift.enabled = s.addedMass.enabled = s.turbulentDispersion.enabled = true;
+  ParticleForceModel model(s);
+  FlowField flow;
+  flow.grid = grid435();
+  flow.velocity.resize(flow.grid.cellCount());
+  flow.k.assign(flow.grid.cellCount(), 0.01);
+  for (std::size_t i = 0; i < flow.velocity.size(); ++i)
+    flow.velocity[i] = Vec3(0.3 + 0.01 * static_cast<double>(i), 0.0, 0.02);
+  std::vector<ParticleState> p;
+  for (std::uint64_t i = 0; i < 50; ++i) {
+    ParticleState q;
+    q.id = i;
+    q.position = Vec3(-0.95 + 0.018 * static_cast<double>(i), 0.6 + 0.02 * static_cast<double>(i),
+                      0.1 + 0.028 * static_cast<double>(i));
+    q.diameter = 0.05;
+    q.volume = sphereVolume(0.05);
+    p.push_back(q);
+  }
+  std::vector<ParticleForce> f;
+  model.compute(flow, p, 0.0, 1e-3, f);
+  const auto source = momentumSourceOnGrid(flow.grid, p, f, s.interpolation);
+  Vec3 sum = Vec3::Zero(), ref = Vec3::Zero();
+  double scale = 0;
+  for (const auto& x : source) sum += x;
+  for (const auto& x : f) {
+    ref += exchangedForce(x);
+    scale += exchangedForce(x).norm();
+  }
+  EXPECT_GT(scale, 0.0);
+  EXPECT_LT((sum + ref).norm(), 1e-13 * scale);
+}
+
+TEST(MomentumExchange, MismatchedIdsAreAnError) {
+  ParticleState p;
+  p.id = 1;
+  ParticleForce f;
+  f.id = 2;
+  EXPECT_THROW(momentumSourceOnGrid(grid435(), {p}, {f}, InterpolationMethod::Centre), Error);
+  EXPECT_THROW(momentumSourceOnGrid(grid435(), {p}, {}, InterpolationMethod::Centre), Error);
+}
