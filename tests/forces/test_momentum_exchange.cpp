@@ -130,3 +130,12 @@ TEST(MomentumExchange, MismatchedIdsAreAnError) {
   EXPECT_THROW(momentumSourceOnGrid(grid435(), {p}, {f}, InterpolationMethod::Centre), Error);
   EXPECT_THROW(momentumSourceOnGrid(grid435(), {p}, {}, InterpolationMethod::Centre), Error);
 }
+
+TEST(Interpolation, MatchesPorosityMethods) {
+  EXPECT_EQ(interpolationForPorosityMethod("centre"), InterpolationMethod::Centre);
+  EXPECT_EQ(interpolationForPorosityMethod("exact"), InterpolationMethod::Trilinear);
+  EXPECT_EQ(interpolationForPorosityMethod("volume"), InterpolationMethod::Trilinear);
+  EXPECT_THROW(interpolationForPorosityMethod("voronoi"), Error);
+  EXPECT_EQ(interpolationMethodFromString("trilinear"), InterpolationMethod::Trilinear);
+  EXPECT_THROW(interpolationMethodFromString("cubic"), Error);
+}

@@ -24,6 +24,14 @@ InterpolationMethod interpolationMethodFromString(std::string_view name) {
                     "'; valid: centre, trilinear");
 }
 
+InterpolationMethod interpolationForPorosityMethod(std::string_view porosityMethod) {
+  if (porosityMethod == "centre") return InterpolationMethod::Centre;
+  if (porosityMethod == "exact" || porosityMethod == "volume")
+    return InterpolationMethod::Trilinear;
+  throw configError("no force interpolation matches porosity method '" +
+                    std::string(porosityMethod) + "' (known: centre, exact, volume)");
+}
+
 std::optional<Stencil> stencilAt(const GridSpec& grid, const Vec3& p, InterpolationMethod method) {
   const auto cell = grid.cellOf(p);
   if (!cell) return std::nullopt;

@@ -23,6 +23,11 @@ std::string_view toString(InterpolationMethod method);
 // "centre" or "trilinear"; anything else throws armorflow::Error(Config) listing both.
 InterpolationMethod interpolationMethodFromString(std::string_view name);
 
+// The stencil matching a porosity method of the DEM engine (dem/PorosityMethod.hpp): "centre" →
+// Centre; "exact", "volume" → Trilinear (a smoothed kernel); anything else throws
+// armorflow::Error(Config) naming the method.
+InterpolationMethod interpolationForPorosityMethod(std::string_view porosityMethod);
+
 // Up to 8 (cell, weight) pairs; cells may repeat where the stencil is clamped.
 struct Stencil {
   std::array<std::size_t, 8> cell{};
