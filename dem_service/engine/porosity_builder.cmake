@@ -5,5 +5,12 @@ target_sources(armorflow_dem PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/src/PorosityMethods.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/PorositySmoothing.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/Porosity.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/src/PorosityConfig.cpp)
-target_link_libraries(armorflow_dem PRIVATE OpenMP::OpenMP_CXX)
+  ${CMAKE_CURRENT_LIST_DIR}/src/PorosityConfig.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/RevetmentRandom.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/StoneShapes.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/ClumpTemplates.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/RevetmentGeometry.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/Revetment.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/RevetmentConfig.cpp)
+# Enables the "revetment" scenario and its config hooks in the core (ScenarioRegistry.hpp).
+target_compile_definitions(armorflow_dem PUBLIC ARMORFLOW_DEM_HAS_REVETMENT)

@@ -6,3 +6,6 @@ armorflow_add_test(NAME test_porosity_geometry
 armorflow_add_test(NAME test_porosity_methods
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_porosity_methods.cpp
   LIBS armorflow::dem LABELS unit physics)
+armorflow_add_test(NAME test_revetment
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_revetment.cpp
+  LIBS armorflow::dem LABELS unit physics TIMEOUT 240)

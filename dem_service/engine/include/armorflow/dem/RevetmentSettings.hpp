@@ -1,0 +1,58 @@
+#pragma once
+// Settings of the revetment builder (config keys "revetment.*", see RevetmentConfig.hpp and
+// docs/revetment.md). SI units.
+//
+// Frame: x along the flume (flow direction), y across from the left flume wall (y = 0), z up from
+// the flume bottom (z = 0). The rigid core's cross-section is a berm at the crest height from the
+// wall to the crest, then the slope of V:H = 1:slope down to the toe on the bottom. Optional
+// ramps at both ends scale the cross-section linearly about the wall–bottom corner from 0 (at the
+// reach ends) to 1, so the flow cross-section narrows and widens as in the flume.
+#include <array>
+#include <cstdint>
+
+#include "armorflow/dem/ContactParams.hpp"
+#include "armorflow/dem/StoneShapes.hpp"
+
+namespace armorflow::dem {
+
+struct RevetmentSettings {
+  // ---- geometry (m) ----
+  double length = 1.0;          // reach length L along x
+  double width = 1.47;          // flume width (right wall at y = width)
+  double slope = 1.0;           // H per V: 1 for a 1:1 slope, 3 for 1:3
+  double crestHeight = 0.40;    // z of the core crest
+  double toeY = 0.60;           // y of the core toe (crest at toeY − slope · crestHeight ≥ 0)
+  double rampUpstream = 0.0;    // length of the upstream ramp (0: none)
+  double rampDownstream = 0.0;  // length of the downstream ramp (0: none)
+  bool endWalls = true;         // planes at x = 0 and x = L holding the stones
+  // Toe wall: a vertical strip along the foot of the layer (where the layer's outer surface meets
+  // the bottom, y = toe + thickness / n_y), this high; 0: none (stones then roll onto the bottom).
+  double toeWallHeight = 0.218;
+  double layerThickness = 0.218;  // armour layer thickness normal to the slope (2 Dn50)
+  // ---- stones ----
+  StoneGrading grading;       // CP90/250
+  double density = 2650.0;    // kg/m³
+  int ballsPerClump = 10;     // clump resolution (low ≈ 4–10, high ≈ 20–30)
+  int templatesPerShape = 3;  // templates generated per shape category
+  std::array<double, 3> shapeMix{1.0 / 3, 1.0 / 3, 1.0 / 3};  // platy, elongated, compact
+  double targetPorosity = 0.45;  // used to size the number of stones from the layer volume
+  int stoneCount = 0;            // 0: from layer volume × (1 − targetPorosity) / mean volume
+  std::uint64_t seed = 1;
+  // ---- settling (contact model "linear" of the core) ----
+  // The final contact parameters (the paper's: kn = ks = 1e8 N/m, μ = 5.5, βn = βs = 0.4). The
+  // stones first settle with the stiffnesses × settleSoftening (larger time step), then the
+  // stiffness is raised geometrically in settleRampStages stages of settleRampTime each (so the
+  // overlaps relax quasi-statically instead of popping), then the scene runs with the final
+  // parameters until it is quiet again.
+  ContactParams settleContact{1.0e8, 1.0e8, 5.5, 0.4, 0.4, 0.0};      // stone–stone
+  ContactParams settleWallContact{1.0e8, 1.0e8, 5.5, 0.4, 0.4, 0.0};  // stone–wall
+  double settleSoftening = 0.01;  // [-], stiffness factor of the first phase
+  int settleRampStages = 8;
+  double settleRampTime = 0.02;       // s, simulated per stage
+  double settleTimeStepFactor = 0.2;  // Δt = factor × critical time step
+  double settleMaxTime = 4.0;         // s, simulated, per quiet phase
+  double settleSpeed = 0.005;         // m/s: quiet when every stone is slower (5 checks in a row)
+  int threads = 1;                    // OpenMP threads while settling
+};
+
+}  // namespace armorflow::dem

@@ -1,0 +1,406 @@
+#include "armorflow/dem/Revetment.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <unordered_map>
+
+#include "armorflow/common/Error.hpp"
+#include "armorflow/common/Log.hpp"
+#include "armorflow/dem/ContactModelRegistry.hpp"
+#include "armorflow/dem/PolygonWall.hpp"
+#include "armorflow/dem/RevetmentRandom.hpp"
+#include "armorflow/dem/RigidShape.hpp"
+#include "armorflow/dem/Scene.hpp"
+
+namespace armorflow::dem {
+namespace {
+
+const Logger& revetmentLogger() {
+  static const Logger log("dem.revetment");
+  return log;
+}
+
+// Columns of placed balls on a 2-D (x, y) hash grid, for the deposition.
+class ColumnHash {
+ public:
+  explicit ColumnHash(double cell) : cell_(cell) {}
+  void add(const BallSpec& b) {
+    cells_[key(cellOf(b.centre.x()), cellOf(b.centre.y()))].push_back(balls_.size());
+    balls_.push_back(b);
+  }
+  template <class F>
+  void forNear(const Vec3& p, double reach, F&& f) const {
+    const long i0 = cellOf(p.x() - reach), i1 = cellOf(p.x() + reach);
+    const long j0 = cellOf(p.y() - reach), j1 = cellOf(p.y() + reach);
+    for (long i = i0; i <= i1; ++i)
+      for (long j = j0; j <= j1; ++j) {
+        const auto it = cells_.find(key(i, j));
+        if (it == cells_.end()) continue;
+        for (std::size_t b : it->second) f(balls_[b]);
+      }
+  }
+
+ private:
+  long cellOf(double v) const { return static_cast<long>(std::floor(v / cell_)); }
+  static long long key(long i, long j) {
+    return (static_cast<long long>(i) << 32) ^ (j & 0xffffffffLL);
+  }
+  double cell_;
+  std::vector<BallSpec> balls_;
+  std::unordered_map<long long, std::vector<std::size_t>> cells_;
+};
+
+// Smallest distance of a ball centre from the core surface and the walls, minus its radius.
+double clearance(const BallSpec& b, const std::vector<PolygonWall>& core,
+                 const std::vector<PlaneWall>& planes) {
+  double c = 1e300;
+  for (const auto& t : core)
+    c = std::min(c, (b.centre - t.closestPoint(b.centre)).norm() - b.radius);
+  for (const auto& p : planes) c = std::min(c, p.signedDistance(b.centre) - b.radius);
+  return c;
+}
+
+}  // namespace
+
+std::vector<BallSpec> RevetmentPlan::worldBalls(std::size_t i) const {
+  const PlannedStone& s = stones[i];
+  const Mat3 R = s.orientation.toRotationMatrix();
+  std::vector<BallSpec> out;
+  for (const auto& b : templates[s.templateIndex].balls)
+    out.push_back({s.position + R * (b.centre * s.nominalDiameter), b.radius * s.nominalDiameter});
+  return out;
+}
+
+RevetmentPlan planRevetment(const RevetmentSettings& s, const RevetmentGeometry& g) {
+  if (s.templatesPerShape < 1 || s.templatesPerShape > 50)
+    throw configError(fmt() << "revetment.templates_per_shape = " << s.templatesPerShape
+                            << ": expected 1 … 50");
+  double mixSum = 0.0;
+  for (double m : s.shapeMix) {
+    if (!(m >= 0.0)) throw configError("revetment.shape_mix: expected three fractions >= 0");
+    mixSum += m;
+  }
+  if (!(mixSum > 0.0)) throw configError("revetment.shape_mix: the fractions must not all be 0");
+  const StoneMassDistribution masses(s.grading, s.density);
+  RevetmentRandom rng(s.seed);
+
+  RevetmentPlan plan;
+  plan.templates = makeClumpTemplateSet(s.ballsPerClump, s.templatesPerShape, rng.split());
+  plan.layerVolume = g.coreArea() * s.layerThickness;
+  plan.meanStoneVolume = masses.mean() / s.density;
+  const std::size_t n =
+      s.stoneCount > 0 ? static_cast<std::size_t>(s.stoneCount)
+                       : static_cast<std::size_t>(std::llround(
+                             plan.layerVolume * (1.0 - s.targetPorosity) / plan.meanStoneVolume));
+  if (n == 0) throw configError("revetment: the layer holds no stone; enlarge the geometry");
+
+  // Triangles weighted by area, for points uniform on the core surface.
+  const auto& tris = g.coreTriangles();
+  std::vector<double> cum;
+  double acc = 0.0;
+  for (const auto& t : tris) {
+    acc += 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).norm();
+    cum.push_back(acc);
+  }
+  std::vector<PolygonWall> core;
+  for (const auto& t : tris) core.emplace_back(t);
+  for (const auto& q : g.toeWall()) core.emplace_back(q);
+  const std::vector<PlaneWall>& planes = g.planes();
+
+  double maxBall = 0.0;
+  const double dnMax = masses.nominalDiameter(masses.massMax());
+  for (const auto& t : plan.templates)
+    for (const auto& b : t.balls) maxBall = std::max(maxBall, b.radius * dnMax);
+  ColumnHash placed(2.0 * maxBall);
+
+  for (std::size_t i = 0; i < n; ++i) {
+    PlannedStone st;
+    // Shape category by the mix, then one of its templates.
+    double u = rng.uniform() * mixSum;
+    int shape = 0;
+    while (shape < 2 && u >= s.shapeMix[static_cast<std::size_t>(shape)]) {
+      u -= s.shapeMix[static_cast<std::size_t>(shape)];
+      ++shape;
+    }
+    st.templateIndex = static_cast<std::size_t>(shape * s.templatesPerShape) +
+                       std::min(static_cast<std::size_t>(rng.uniform() * s.templatesPerShape),
+                                static_cast<std::size_t>(s.templatesPerShape - 1));
+    st.mass = masses.sample(rng);
+    st.nominalDiameter = masses.nominalDiameter(st.mass);
+    st.orientation = rng.rotation();
+    // A point uniform on the core surface.
+    const double pick = rng.uniform() * acc;
+    const std::size_t ti = std::min<std::size_t>(
+        static_cast<std::size_t>(std::upper_bound(cum.begin(), cum.end(), pick) - cum.begin()),
+        tris.size() - 1);
+    double r1 = rng.uniform(), r2 = rng.uniform();
+    if (r1 + r2 > 1.0) {
+      r1 = 1.0 - r1;
+      r2 = 1.0 - r2;
+    }
+    const auto& t = tris[ti];
+    Vec3 p = t[0] + r1 * (t[1] - t[0]) + r2 * (t[2] - t[0]);
+
+    // Balls relative to the centre of mass, then keep them inside the vertical walls.
+    const Mat3 R = st.orientation.toRotationMatrix();
+    const ClumpTemplate& tpl = plan.templates[st.templateIndex];
+    std::vector<BallSpec> rel;
+    for (const auto& b : tpl.balls)
+      rel.push_back({R * (b.centre * st.nominalDiameter), b.radius * st.nominalDiameter});
+    Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+    for (const auto& b : rel) {
+      lo = lo.cwiseMin(b.centre - Vec3::Constant(b.radius));
+      hi = hi.cwiseMax(b.centre + Vec3::Constant(b.radius));
+    }
+    const double gap = 1e-4 * st.nominalDiameter;
+    if (s.endWalls) p.x() = std::clamp(p.x(), gap - lo.x(), s.length - gap - hi.x());
+    p.y() = std::clamp(p.y(), gap - lo.y(), s.width - gap - hi.y());
+    // Height: lowest ball just above the core surface, lifted until clear of the walls, then
+    // onto the stones already placed (the surface is a height field, so lifting keeps it clear).
+    double z = -1e300;
+    for (const auto& b : rel) {
+      const Vec3 c = p + b.centre;
+      z = std::max(z, g.coreHeight(c.x(), c.y()) + b.radius - b.centre.z());
+    }
+    z += gap;
+    for (int it = 0; it < 50; ++it) {
+      double worst = 1e300;
+      for (const auto& b : rel)
+        worst =
+            std::min(worst, clearance({Vec3(p.x(), p.y(), z) + b.centre, b.radius}, core, planes));
+      if (worst >= gap * 0.5) break;
+      z += gap - worst;
+    }
+    for (const auto& b : rel) {
+      const Vec3 c(p.x() + b.centre.x(), p.y() + b.centre.y(), 0.0);
+      placed.forNear(c, b.radius + maxBall, [&](const BallSpec& o) {
+        const double sum = b.radius + o.radius;
+        const double dh2 = (c.x() - o.centre.x()) * (c.x() - o.centre.x()) +
+                           (c.y() - o.centre.y()) * (c.y() - o.centre.y());
+        if (dh2 >= sum * sum) return;
+        z = std::max(z, o.centre.z() + std::sqrt(sum * sum - dh2) - b.centre.z() + gap);
+      });
+    }
+    st.position = Vec3(p.x(), p.y(), z);
+    for (const auto& b : rel) placed.add({st.position + b.centre, b.radius});
+    plan.stones.push_back(st);
+  }
+  return plan;
+}
+
+RevetmentControlVolume defaultControlVolume(const RevetmentGeometry& g, double dn50) {
+  const RevetmentSettings& s = g.settings();
+  RevetmentControlVolume cv;
+  cv.x0 = g.fullBegin() + dn50;
+  cv.x1 = g.fullEnd() - dn50;
+  cv.a0 = dn50;
+  cv.a1 = g.slopeLength() - dn50;
+  cv.d0 = 0.1 * s.layerThickness;
+  cv.d1 = 0.7 * s.layerThickness;
+  return cv;
+}
+
+double solidFraction(std::span<const Vec3> centres, std::span<const double> radii,
+                     const RevetmentGeometry& g, const RevetmentControlVolume& cv, double h) {
+  if (!(cv.x1 > cv.x0 && cv.a1 > cv.a0 && cv.d1 > cv.d0))
+    throw configError("revetment: the control volume is empty; enlarge the reach or the slope");
+  double rMax = 0.0;
+  for (double r : radii) rMax = std::max(rMax, r);
+  const double cell = std::max(2.0 * rMax, h);
+  std::unordered_map<long long, std::vector<std::size_t>> hash;
+  const auto key = [&](const Vec3& p) {
+    const long long i = static_cast<long long>(std::floor(p.x() / cell)) & 0x1fffff;
+    const long long j = static_cast<long long>(std::floor(p.y() / cell)) & 0x1fffff;
+    const long long k = static_cast<long long>(std::floor(p.z() / cell)) & 0x1fffff;
+    return (i << 42) | (j << 21) | k;
+  };
+  for (std::size_t b = 0; b < centres.size(); ++b) hash[key(centres[b])].push_back(b);
+  const RevetmentSettings& s = g.settings();
+  const Vec3 crest(0.0, g.crestY(), s.crestHeight);
+  const Vec3 along = Vec3(0.0, s.toeY - g.crestY(), -s.crestHeight) / g.slopeLength();
+  const Vec3 n = g.slopeNormal();
+  const int nx = std::max(1, static_cast<int>(std::round((cv.x1 - cv.x0) / h)));
+  const int na = std::max(1, static_cast<int>(std::round((cv.a1 - cv.a0) / h)));
+  const int nd = std::max(1, static_cast<int>(std::round((cv.d1 - cv.d0) / h)));
+  long inside = 0;
+#pragma omp parallel for reduction(+ : inside) schedule(static)
+  for (int i = 0; i < nx; ++i) {
+    const double x = cv.x0 + (i + 0.5) * (cv.x1 - cv.x0) / nx;
+    for (int a = 0; a < na; ++a)
+      for (int d = 0; d < nd; ++d) {
+        Vec3 p = crest + (cv.a0 + (a + 0.5) * (cv.a1 - cv.a0) / na) * along +
+                 (cv.d0 + (d + 0.5) * (cv.d1 - cv.d0) / nd) * n;
+        p.x() = x;
+        bool hit = false;
+        for (int di = -1; di <= 1 && !hit; ++di)
+          for (int dj = -1; dj <= 1 && !hit; ++dj)
+            for (int dk = -1; dk <= 1 && !hit; ++dk) {
+              const auto it = hash.find(key(p + cell * Vec3(di, dj, dk)));
+              if (it == hash.end()) continue;
+              for (std::size_t b : it->second)
+                if ((centres[b] - p).squaredNorm() <= radii[b] * radii[b]) {
+                  hit = true;
+                  break;
+                }
+            }
+        if (hit) ++inside;
+      }
+  }
+  return static_cast<double>(inside) / (static_cast<double>(nx) * na * nd);
+}
+
+RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene) {
+  return buildRevetment(s, scene, revetmentLogger());
+}
+
+RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const Logger& log) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const RevetmentGeometry geom(s);
+  const RevetmentPlan plan = planRevetment(s, geom);
+
+  for (const auto& p : geom.planes()) scene.addPlane(p.point, p.normal);
+  for (const auto& t : geom.coreTriangles()) scene.addPolygon(t);
+  for (const auto& q : geom.toeWall()) scene.addPolygon(q);
+
+  RevetmentReport rep;
+  double sumD = 0.0;
+  std::vector<double> stoneMass;
+  for (std::size_t i = 0; i < plan.stones.size(); ++i) {
+    const PlannedStone& st = plan.stones[i];
+    std::vector<BallSpec> balls;
+    for (const auto& b : plan.templates[st.templateIndex].balls)
+      balls.push_back({b.centre * st.nominalDiameter, b.radius * st.nominalDiameter});
+    // The template is in its principal frame with the COM at 0, so the definition frame is the
+    // body frame up to the integration error of the octree (16 cells per radius: ≈ 0.1 %).
+    const RigidShape shape = RigidShape::clump(balls, s.density, 16);
+    rep.bodies.push_back(scene.addBody(shape, st.position, st.orientation));
+    rep.ballCount += balls.size();
+    stoneMass.push_back(shape.mass());
+    rep.totalMass += shape.mass();
+    sumD += st.nominalDiameter;
+  }
+  const double nStones = static_cast<double>(stoneMass.size());
+  rep.meanMass = rep.totalMass / nStones;
+  double var = 0.0;
+  for (double m : stoneMass) var += (m - rep.meanMass) * (m - rep.meanMass);
+  rep.sdMass = std::sqrt(var / std::max(1.0, nStones - 1.0));
+  rep.meanNominalDiameter = sumD / nStones;
+
+  // Settle with the settling contact parameters, then restore the scene's model, step and time.
+  const ContactModel& prev = scene.contactModel();
+  const std::string prevName(prev.name());
+  const ContactParams prevStone = prev.stoneParams(), prevWall = prev.wallParams();
+  const bool prevRolling = prev.rollingResistance();
+  const double prevDt = scene.timeStep(), prevTime = scene.time();
+  const int prevThreads = scene.threads();
+  if (s.threads > 0) scene.setThreads(s.threads);
+  const BodyArrays& bodies = scene.bodies();
+  std::vector<double> outer(plan.stones.size());
+  for (std::size_t i = 0; i < plan.stones.size(); ++i)
+    outer[i] =
+        plan.templates[plan.stones[i].templateIndex].outerRadius * plan.stones[i].nominalDiameter;
+  const long startSteps = scene.stepCount();
+  const auto useStiffness = [&](double factor) {
+    ContactParams p = s.settleContact, w = s.settleWallContact;
+    p.kn *= factor;
+    p.ks *= factor;
+    w.kn *= factor;
+    w.ks *= factor;
+    scene.setContactModel(makeContactModel("linear", p, w, false));
+    const double dt = s.settleTimeStepFactor * scene.criticalTimeStep();
+    scene.setTimeStep(dt);
+    return dt;
+  };
+  const auto measure = [&]() {
+    double vmax = 0.0, ke = 0.0;
+    for (std::size_t i = 0; i < rep.bodies.size(); ++i) {
+      const std::size_t b = rep.bodies[i];
+      vmax =
+          std::max(vmax, bodies.velocity[b].norm() + bodies.angularVelocity[b].norm() * outer[i]);
+      ke += 0.5 * bodies.mass[b] * bodies.velocity[b].squaredNorm() +
+            0.5 * bodies.angularMomentum[b].dot(bodies.angularVelocity[b]);
+    }
+    rep.maxSpeed = vmax;
+    rep.kineticEnergy = ke;
+  };
+  // Runs until quiet (every stone slower than settleSpeed at 5 checks 0.01 s apart, after
+  // minTime) or maxTime; returns whether it became quiet.
+  const auto runUntilQuiet = [&](double dt, double minTime, double maxTime) {
+    const long chunk = std::max(1L, static_cast<long>(std::lround(0.01 / dt)));
+    const double start = scene.time();
+    int quiet = 0;
+    while (scene.time() - start < maxTime) {
+      scene.advance(chunk);
+      measure();
+      quiet = (rep.maxSpeed < s.settleSpeed && scene.time() - start >= minTime) ? quiet + 1 : 0;
+      if (quiet >= 5) return true;
+    }
+    return false;
+  };
+  // The soft phase never goes below 1e6 N/m (softer contacts would overlap too much under the
+  // weight of the layer), nor above the final stiffness.
+  const double kFinal = std::max(s.settleContact.kn, s.settleWallContact.kn);
+  const double soft = std::clamp(std::max(s.settleSoftening, 1e6 / kFinal), 1e-6, 1.0);
+  rep.settleTimeStep = useStiffness(soft);
+  bool quiet = runUntilQuiet(rep.settleTimeStep, 0.1, s.settleMaxTime);
+  if (soft < 1.0) {
+    const int stages = std::max(1, s.settleRampStages);
+    for (int k = 1; k <= stages; ++k) {
+      const double dt = useStiffness(std::pow(soft, 1.0 - static_cast<double>(k) / stages));
+      scene.advance(std::max(1L, static_cast<long>(std::lround(s.settleRampTime / dt))));
+    }
+    quiet = runUntilQuiet(scene.timeStep(), 0.05, s.settleMaxTime) && quiet;
+  }
+  rep.settled = quiet;
+  rep.settleTime = scene.time() - prevTime;
+  rep.settleSteps = scene.stepCount() - startSteps;
+  if (!rep.settled)
+    log.warning(std::string(
+        fmt() << "revetment did not settle within revetment.settle.max_time = " << s.settleMaxTime
+              << " s: fastest stone " << rep.maxSpeed
+              << " m/s, expected below revetment.settle.speed = " << s.settleSpeed << " m/s"));
+  scene.setContactModel(makeContactModel(prevName, prevStone, prevWall, prevRolling));
+  if (prevDt > 0.0) scene.setTimeStep(prevDt);
+  scene.setTime(prevTime);
+  scene.setThreads(prevThreads);
+
+  // Layer porosity and thickness.
+  const double dn50 = rep.meanNominalDiameter;
+  rep.controlVolume = defaultControlVolume(geom, dn50);
+  const BallArrays& balls = scene.balls();
+  rep.layerPorosity =
+      1.0 - solidFraction(balls.position, balls.radius, geom, rep.controlVolume, 0.004);
+  RevetmentControlVolume full = rep.controlVolume;
+  full.d0 = 0.0;
+  full.d1 = s.layerThickness;
+  rep.fullLayerPorosity = 1.0 - solidFraction(balls.position, balls.radius, geom, full, 0.004);
+  {
+    const int nx = std::max(1, static_cast<int>((full.x1 - full.x0) / dn50));
+    const int na = std::max(1, static_cast<int>((full.a1 - full.a0) / dn50));
+    std::vector<double> top(static_cast<std::size_t>(nx * na), 0.0);
+    for (std::size_t b = 0; b < balls.size(); ++b) {
+      const Vec3& p = balls.position[b];
+      const double a = geom.alongSlope(p);
+      const int i = static_cast<int>(std::floor((p.x() - full.x0) / (full.x1 - full.x0) * nx));
+      const int j = static_cast<int>(std::floor((a - full.a0) / (full.a1 - full.a0) * na));
+      if (i < 0 || i >= nx || j < 0 || j >= na) continue;
+      double& t = top[static_cast<std::size_t>(i + nx * j)];
+      t = std::max(t, geom.normalDistance(p) + balls.radius[b]);
+    }
+    rep.meanLayerThickness =
+        std::accumulate(top.begin(), top.end(), 0.0) / static_cast<double>(top.size());
+  }
+  rep.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  log.info(std::string(fmt() << "revetment: " << plan.stones.size() << " stones (" << rep.ballCount
+                             << " balls, " << rep.totalMass << " kg) settled "
+                             << (rep.settled ? "" : "NOT ") << "in " << rep.settleTime
+                             << " s simulated (" << rep.settleSteps << " steps), layer porosity "
+                             << rep.layerPorosity << " (full thickness " << rep.fullLayerPorosity
+                             << "), mean thickness " << rep.meanLayerThickness << " m, "
+                             << rep.wallSeconds << " s wall"));
+  return rep;
+}
+
+}  // namespace armorflow::dem

@@ -1,0 +1,123 @@
+#include "armorflow/dem/RevetmentConfig.hpp"
+
+#include "armorflow/common/Error.hpp"
+#include "armorflow/dem/DemSettings.hpp"
+#include "armorflow/dem/Revetment.hpp"
+#include "armorflow/dem/RevetmentGeometry.hpp"
+#include "armorflow/dem/ScenarioRegistry.hpp"
+#include "armorflow/dem/Scene.hpp"
+
+namespace armorflow::dem {
+
+void declareRevetmentConfig(config::Schema& s) {
+  const RevetmentSettings d;
+  s.number("length", d.length, 0.05, 200.0, "m", "reach length along x (flow direction)");
+  s.number("width", d.width, 0.1, 20.0, "m", "flume width; right wall at y = width");
+  s.number("slope", d.slope, 0.5, 6.0, "-", "slope H per V: 1 for 1:1, 3 for 1:3");
+  s.number("crest_height", d.crestHeight, 0.01, 10.0, "m",
+           "height of the core crest above the bottom");
+  s.number("toe_y", d.toeY, 0.01, 20.0, "m",
+           "distance of the core toe from the left wall (crest at toe_y − slope × crest_height)");
+  s.number("ramp_upstream", d.rampUpstream, 0.0, 100.0, "m",
+           "length over which the cross-section grows from 0 at x = 0 (0: no ramp)");
+  s.number("ramp_downstream", d.rampDownstream, 0.0, 100.0, "m",
+           "length over which the cross-section shrinks to 0 at x = length (0: no ramp)");
+  s.boolean("end_walls", d.endWalls, "plane walls at x = 0 and x = length holding the stones");
+  s.number("toe_wall_height", d.toeWallHeight, 0.0, 5.0, "m",
+           "height of the vertical toe wall along the foot of the layer (0: none)");
+  s.number("layer_thickness", d.layerThickness, 0.01, 5.0, "m",
+           "armour layer thickness normal to the slope (2 Dn50 = 0.218 m)");
+  s.number("density", d.density, 1500.0, 3500.0, "kg/m3", "stone density (flume: 2300–2650)");
+  s.number("grading.mean_mass", d.grading.meanMass, 1e-3, 1e5, "kg",
+           "mean stone mass of the grading (CP90/250: 2.69)");
+  s.number("grading.sd_mass", d.grading.sdMass, 1e-4, 1e5, "kg",
+           "standard deviation of the stone mass (CP90/250: 1.93)");
+  s.number("grading.sieve_min", d.grading.sieveMin, 1e-3, 5.0, "m",
+           "lower class limit (sieve size)");
+  s.number("grading.sieve_max", d.grading.sieveMax, 1e-3, 5.0, "m",
+           "upper class limit (sieve size)");
+  s.number("grading.nominal_per_sieve", d.grading.nominalPerSieve, 0.5, 1.0, "-",
+           "nominal diameter per sieve size, Dn = k D (Rock Manual: 0.84)");
+  s.integer("balls_per_clump", d.ballsPerClump, 1, 100,
+            "balls per clump template (low resolution 4–10, high 20–30)");
+  s.integer("templates_per_shape", d.templatesPerShape, 1, 50,
+            "clump templates generated per shape category");
+  s.numberList("shape_mix", std::vector<double>{d.shapeMix[0], d.shapeMix[1], d.shapeMix[2]}, 0.0,
+               1.0, 3, 3, "-", "fractions of platy, elongated and compact stones (normalised)");
+  s.number("target_porosity", d.targetPorosity, 0.2, 0.8, "-",
+           "porosity used to size the number of stones (flume: n = 0.45)");
+  s.integer("stone_count", d.stoneCount, 0, 10000000,
+            "number of stones; 0: layer volume × (1 − target_porosity) / mean stone volume");
+  s.integer("seed", static_cast<long>(d.seed), 0, 4611686018427387903L,
+            "random seed; the same seed gives the same revetment, bit for bit");
+  s.number("settle.softening", d.settleSoftening, 1e-6, 1.0, "-",
+           "stiffness factor of the first settling phase (then ramped up to dem.contact.*)");
+  s.integer("settle.ramp_stages", d.settleRampStages, 1, 100, "stages of the stiffness ramp");
+  s.number("settle.ramp_time", d.settleRampTime, 1e-4, 10.0, "s", "simulated time per ramp stage");
+  s.number("settle.time_step_factor", d.settleTimeStepFactor, 0.01, 0.5, "-",
+           "settling time step / critical time step");
+  s.number("settle.max_time", d.settleMaxTime, 0.01, 100.0, "s",
+           "longest simulated time of each settling phase");
+  s.number("settle.speed", d.settleSpeed, 1e-6, 1.0, "m/s",
+           "settled when every stone (|v| + |ω| r_outer) is slower, 5 checks 0.01 s apart");
+}
+
+RevetmentSettings readRevetmentSettings(const config::Config& c) {
+  RevetmentSettings s;
+  const std::string p = "revetment.";
+  s.length = c.number(p + "length");
+  s.width = c.number(p + "width");
+  s.slope = c.number(p + "slope");
+  s.crestHeight = c.number(p + "crest_height");
+  s.toeY = c.number(p + "toe_y");
+  s.rampUpstream = c.number(p + "ramp_upstream");
+  s.rampDownstream = c.number(p + "ramp_downstream");
+  s.endWalls = c.boolean(p + "end_walls");
+  s.toeWallHeight = c.number(p + "toe_wall_height");
+  s.layerThickness = c.number(p + "layer_thickness");
+  s.density = c.number(p + "density");
+  s.grading.meanMass = c.number(p + "grading.mean_mass");
+  s.grading.sdMass = c.number(p + "grading.sd_mass");
+  s.grading.sieveMin = c.number(p + "grading.sieve_min");
+  s.grading.sieveMax = c.number(p + "grading.sieve_max");
+  s.grading.nominalPerSieve = c.number(p + "grading.nominal_per_sieve");
+  s.ballsPerClump = static_cast<int>(c.integer(p + "balls_per_clump"));
+  s.templatesPerShape = static_cast<int>(c.integer(p + "templates_per_shape"));
+  const auto mix = c.numberList(p + "shape_mix");
+  for (std::size_t i = 0; i < 3; ++i) s.shapeMix[i] = mix.at(i);
+  s.targetPorosity = c.number(p + "target_porosity");
+  s.stoneCount = static_cast<int>(c.integer(p + "stone_count"));
+  s.seed = static_cast<std::uint64_t>(c.integer(p + "seed"));
+  s.settleSoftening = c.number(p + "settle.softening");
+  s.settleRampStages = static_cast<int>(c.integer(p + "settle.ramp_stages"));
+  s.settleRampTime = c.number(p + "settle.ramp_time");
+  s.settleTimeStepFactor = c.number(p + "settle.time_step_factor");
+  s.settleMaxTime = c.number(p + "settle.max_time");
+  s.settleSpeed = c.number(p + "settle.speed");
+  // Cross-checks of the geometry (toe behind the wall, ramps longer than the reach, ...), with
+  // the file:line of the slope key.
+  try {
+    const RevetmentGeometry check(s);
+  } catch (const Error& e) {
+    throw configError(c.where(p + "toe_y") + ": " + e.what());
+  }
+  return s;
+}
+
+#ifdef ARMORFLOW_DEM_HAS_REVETMENT
+// The core's scenario hook (ScenarioRegistry.hpp): settle with the DEM section's contact
+// parameters, gravity and threads.
+SceneBuilder readRevetmentConfig(const config::Config& config) {
+  const RevetmentSettings base = readRevetmentSettings(config);
+  return [base](Scene& scene, const DemSettings& dem) {
+    RevetmentSettings s = base;
+    s.settleContact = dem.stone;
+    s.settleWallContact = dem.wall;
+    s.threads = dem.threads;
+    scene.setGravity(dem.gravity);
+    buildRevetment(s, scene);
+  };
+}
+#endif
+
+}  // namespace armorflow::dem

@@ -1,0 +1,249 @@
+// Revetment builder: CP90/250 mass statistics, shape categories, geometry, determinism, config,
+// and a small built revetment that stays put under gravity with the paper's contact model.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "armorflow/common/Config.hpp"
+#include "armorflow/common/Error.hpp"
+#include "armorflow/dem/ClumpTemplates.hpp"
+#include "armorflow/dem/ContactModelRegistry.hpp"
+#include "armorflow/dem/DemConfig.hpp"
+#include "armorflow/dem/DemModel.hpp"
+#include "armorflow/dem/MassProperties.hpp"
+#include "armorflow/dem/Revetment.hpp"
+#include "armorflow/dem/RevetmentConfig.hpp"
+#include "armorflow/dem/RevetmentGeometry.hpp"
+#include "armorflow/dem/Scene.hpp"
+#include "armorflow/dem/StoneShapes.hpp"
+
+using namespace armorflow;
+using namespace armorflow::dem;
+
+namespace {
+// The small revetment of the CI tests: 0.6 m reach of a 1:1 slope, crest 0.3 m (≈ 40 stones).
+RevetmentSettings smallRevetment() {
+  RevetmentSettings s;
+  s.length = 0.6;
+  s.crestHeight = 0.3;
+  s.toeY = 0.45;
+  s.ballsPerClump = 8;
+  s.templatesPerShape = 2;
+  s.seed = 7;
+  return s;
+}
+}  // namespace
+
+// CP90/250 (seed paper: mean 2.69 kg, σ 1.93 kg). The fitted truncated lognormal reproduces both
+// exactly (analytic moments, relative 1e-9); 40 000 sampled stones match them within 2 % (mean;
+// its standard error is 0.5 %) and 5 % (σ; standard error ≈ 2 % for this skewed distribution), and
+// every mass lies within the class limits ρ (0.84 × [0.09, 0.25] m)³.
+TEST(RevetmentStones, MassDistributionMatchesCP90_250) {
+  for (double rho : {2300.0, 2650.0}) {
+    const StoneMassDistribution d(StoneGrading{}, rho);
+    EXPECT_NEAR(d.mean(), 2.69, 2.69e-9);
+    EXPECT_NEAR(d.sd(), 1.93, 1.93e-9);
+    EXPECT_NEAR(d.massMin(), rho * std::pow(0.84 * 0.09, 3), 1e-12);
+    RevetmentRandom rng(123);
+    const int n = 40000;
+    double sum = 0, sum2 = 0, sumDn = 0;
+    for (int i = 0; i < n; ++i) {
+      const double m = d.sample(rng);
+      ASSERT_GE(m, d.massMin());
+      ASSERT_LE(m, d.massMax());
+      sum += m;
+      sum2 += m * m;
+      sumDn += d.nominalDiameter(m);
+    }
+    const double mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
+    std::printf(
+        "rho %.0f: mu %.4f s %.4f, limits [%.3f, %.3f] kg, sample mean %.4f kg sd %.4f kg, "
+        "mean Dn %.4f m\n",
+        rho, d.mu(), d.sigma(), d.massMin(), d.massMax(), mean, sd, sumDn / n);
+    EXPECT_NEAR(mean, 2.69, 0.02 * 2.69);
+    EXPECT_NEAR(sd, 1.93, 0.05 * 1.93);
+  }
+  StoneGrading bad;
+  bad.meanMass = 100.0;  // above the upper class limit
+  EXPECT_THROW(StoneMassDistribution(bad, 2650.0), Error);
+}
+
+// Zingg classes (I/L and S/I against 2/3): every template with ≥ 10 balls lies in its category;
+// at 4 balls the category mean does. Templates have unit union volume (octree, 1 %).
+TEST(RevetmentStones, ShapeCategoriesHaveTheirAxisRatios) {
+  for (int balls : {4, 10, 20}) {
+    const auto set = makeClumpTemplateSet(balls, 4, 99);
+    ASSERT_EQ(set.size(), 12u);
+    for (const auto& info : stoneShapes()) {
+      double il = 0, si = 0;
+      int count = 0;
+      for (const auto& t : set) {
+        if (t.shape != info.shape) continue;
+        EXPECT_LE(t.balls.size(), static_cast<std::size_t>(balls));
+        il += t.intermediateOverLong();
+        si += t.shortOverIntermediate();
+        ++count;
+        if (balls >= 10) {
+          if (info.shape == StoneShape::Elongated) {
+            EXPECT_LT(t.intermediateOverLong(), 2.0 / 3.0);
+          } else {
+            EXPECT_GT(t.intermediateOverLong(), 2.0 / 3.0);
+          }
+          if (info.shape == StoneShape::Platy) {
+            EXPECT_LT(t.shortOverIntermediate(), 2.0 / 3.0);
+          } else {
+            EXPECT_GT(t.shortOverIntermediate(), 2.0 / 3.0);
+          }
+        }
+      }
+      il /= count;
+      si /= count;
+      std::printf("%2d balls %-9s I/L %.2f S/I %.2f\n", balls, std::string(info.name).c_str(), il,
+                  si);
+      EXPECT_EQ(il < 2.0 / 3.0, info.shape == StoneShape::Elongated);
+      EXPECT_EQ(si < 2.0 / 3.0, info.shape == StoneShape::Platy);
+    }
+    for (const auto& t : set) EXPECT_NEAR(unionMassProperties(t.balls, 32).volume, 1.0, 0.01);
+  }
+}
+
+// Analytic geometry: without ramps the core surface area is L × (crest_y + slope length); the
+// surface height follows the section; ramps scale the section linearly.
+TEST(RevetmentGeometryTest, CoreSurfaceAndRamps) {
+  RevetmentSettings s;
+  s.length = 2.0;
+  s.slope = 1.0;
+  s.crestHeight = 0.4;
+  s.toeY = 0.6;
+  const RevetmentGeometry g(s);
+  EXPECT_NEAR(g.crestY(), 0.2, 1e-15);
+  EXPECT_NEAR(g.coreArea(), 2.0 * (0.2 + 0.4 * std::sqrt(2.0)), 1e-12);
+  EXPECT_NEAR(g.coreHeight(1.0, 0.1), 0.4, 1e-15);
+  EXPECT_NEAR(g.coreHeight(1.0, 0.4), 0.2, 1e-15);
+  EXPECT_NEAR(g.coreHeight(1.0, 0.9), 0.0, 1e-15);
+  EXPECT_NEAR(g.normalDistance(Vec3(1.0, 0.4, 0.2)), 0.0, 1e-15);
+  s.rampUpstream = 0.5;
+  s.rampDownstream = 0.5;
+  const RevetmentGeometry r(s);
+  EXPECT_NEAR(r.sectionScale(0.25), 0.5, 1e-15);
+  EXPECT_NEAR(r.sectionScale(1.0), 1.0, 1e-15);
+  EXPECT_NEAR(r.coreHeight(0.25, 0.0), 0.2, 1e-15);
+  EXPECT_NEAR(r.toeY(1.75), 0.3, 1e-15);
+  // Ramps: the faces there are planes z = z(x, y); area = plan area × sqrt(1 + |∇z|²). Berm:
+  // z = 0.8 x, plan 0.5 × 0.2 × 0.5; slope: z = 1.2 x − y, plan 0.5 × 0.4 × 0.5 (per ramp).
+  const double perMetre = 0.2 + 0.4 * std::sqrt(2.0);
+  const double ramp = 0.05 * std::sqrt(1.0 + 0.64) + 0.1 * std::sqrt(1.0 + 1.44 + 1.0);
+  EXPECT_NEAR(r.coreArea(), 1.0 * perMetre + 2.0 * ramp, 1e-12);
+  s.toeY = 0.3;  // crest behind the wall
+  try {
+    const RevetmentGeometry bad(s);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("revetment.toe_y"), std::string::npos);
+  }
+}
+
+// Determinism: the same seed gives bitwise the same plan; another seed a different one. The
+// stones of the plan never overlap (sequential deposition), each other or the walls.
+TEST(RevetmentBuild, PlanIsDeterministicAndOverlapFree) {
+  const RevetmentSettings s = smallRevetment();
+  const RevetmentGeometry g(s);
+  const RevetmentPlan a = planRevetment(s, g), b = planRevetment(s, g);
+  ASSERT_EQ(a.stones.size(), b.stones.size());
+  for (std::size_t i = 0; i < a.stones.size(); ++i) {
+    EXPECT_EQ(a.stones[i].position, b.stones[i].position);
+    EXPECT_EQ(a.stones[i].orientation.coeffs(), b.stones[i].orientation.coeffs());
+    EXPECT_EQ(a.stones[i].mass, b.stones[i].mass);
+  }
+  RevetmentSettings other = s;
+  other.seed = 8;
+  const RevetmentPlan c = planRevetment(other, g);
+  EXPECT_NE(a.stones[0].position, c.stones[0].position);
+  std::vector<std::vector<BallSpec>> balls;
+  for (std::size_t i = 0; i < a.stones.size(); ++i) balls.push_back(a.worldBalls(i));
+  for (std::size_t i = 0; i < balls.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      for (const auto& p : balls[i])
+        for (const auto& q : balls[j])
+          ASSERT_GE((p.centre - q.centre).norm(), p.radius + q.radius - 1e-9) << i << " " << j;
+  for (const auto& st : balls)
+    for (const auto& p : st) ASSERT_GE(p.centre.z(), p.radius - 1e-9);
+}
+
+// A small revetment builds and settles in the CI budget (< 60 s, asserted), and — left under
+// gravity with the paper's contact model (μ = 5.5, kn = ks = 1e8 N/m, βn = βs = 0.4) for 0.2 s —
+// every stone moves less than 1 mm. The same seed rebuilt gives bitwise the same stones (the
+// engine's forces do not depend on the thread count, so neither does the build; not re-run here
+// with 2 threads to keep the test fast on a loaded CI machine). The layer porosity is reported
+// (flume: n = 0.45; accepted band 0.35–0.60).
+TEST(RevetmentBuild, SmallRevetmentSettlesAndStaysPut) {
+  const RevetmentSettings s = smallRevetment();
+  Scene scene;
+  const auto t0 = std::chrono::steady_clock::now();
+  const RevetmentReport r = buildRevetment(s, scene);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf(
+      "built %zu stones (%zu balls) in %.2f s wall, %.2f s simulated, %ld steps; "
+      "layer porosity %.3f (full thickness %.3f), mean thickness %.3f m, mean mass %.2f kg\n",
+      r.bodies.size(), r.ballCount, seconds, r.settleTime, r.settleSteps, r.layerPorosity,
+      r.fullLayerPorosity, r.meanLayerThickness, r.meanMass);
+  EXPECT_TRUE(r.settled);
+  EXPECT_LT(seconds, 60.0);
+  EXPECT_GT(r.bodies.size(), 30u);
+  EXPECT_GT(r.layerPorosity, 0.35);
+  EXPECT_LT(r.layerPorosity, 0.60);
+
+  const ContactParams paper{1e8, 1e8, 5.5, 0.4, 0.4, 0.0};
+  scene.setContactModel(makeContactModel("linear", paper, paper, false));
+  scene.setTimeStep(0.2 * scene.criticalTimeStep());
+  const std::vector<Vec3> before = scene.bodies().position;
+  scene.advance(static_cast<long>(std::lround(0.2 / scene.timeStep())));
+  double worst = 0.0;
+  for (std::size_t b : r.bodies)
+    worst = std::max(worst, (scene.bodies().position[b] - before[b]).norm());
+  std::printf("largest stone displacement over 0.2 s: %.4f mm\n", worst * 1e3);
+  EXPECT_LT(worst, 1e-3);
+
+  Scene again;
+  const RevetmentReport r2 = buildRevetment(s, again);
+  ASSERT_EQ(r2.bodies.size(), r.bodies.size());
+  for (std::size_t b : r.bodies) EXPECT_EQ(again.bodies().position[b], before[b]);
+}
+
+// Config: keys declared without prefix, read as "revetment.<key>" of the DEM section; the
+// "revetment" scenario of the core is available and builds through the hook.
+TEST(RevetmentConfigTest, DeclaresReadsAndRefuses) {
+  config::Schema rev;
+  declareRevetmentConfig(rev);
+  config::Schema dem;
+  dem.merge(rev, "revetment");
+  const auto doc = config::Document::fromString(
+      "revetment:\n  slope: 3\n  crest_height: 0.2\n  toe_y: 0.7\n  density: 2300\n  seed: 5\n");
+  config::validateOrThrow(doc, dem);
+  const config::Config c(doc, dem);
+  const RevetmentSettings s = readRevetmentSettings(c);
+  EXPECT_EQ(s.slope, 3.0);
+  EXPECT_EQ(s.density, 2300.0);
+  EXPECT_EQ(s.seed, 5u);
+  EXPECT_NEAR(s.shapeMix[1], 1.0 / 3.0, 1e-15);
+  const auto bad = config::Document::fromString("revetment:\n  slope: 3\n  toe_y: 0.5\n");
+  const config::Config cb(bad, dem);
+  EXPECT_THROW(readRevetmentSettings(cb), Error);  // crest behind the wall
+  const auto unknown = config::Document::fromString("revetment:\n  slop: 3\n");
+  EXPECT_THROW(config::validateOrThrow(unknown, dem), Error);
+
+  config::Schema full;
+  declareDemConfig(full);
+  const auto runDoc = config::Document::fromString(
+      "scenario: revetment\ncontact:\n  stone: {kn: 1.0e8, ks: 1.0e8, mu: 5.5}\n"
+      "  wall: {kn: 1.0e8, ks: 1.0e8, mu: 5.5}\nrevetment:\n  length: 0.3\n  crest_height: 0.15\n  "
+      "toe_y: 0.25\n"
+      "  balls_per_clump: 4\n  templates_per_shape: 1\n  stone_count: 6\n");
+  config::validateOrThrow(runDoc, full);
+  const DemSettings ds = readDemSettings(config::Config(runDoc, full));
+  ASSERT_TRUE(static_cast<bool>(ds.customBuilder));
+  DemModel model(ds);
+  EXPECT_EQ(model.bodyCount(), 6u);
+}
