@@ -1,0 +1,1733 @@
+#include "armorflow/cfd/FlowSolver.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <istream>
+#include <limits>
+#include <ostream>
+
+#include "Parallel.hpp"
+#include "armorflow/cfd/ConvectionScheme.hpp"
+#include "armorflow/cfd/Ergun.hpp"
+#include "armorflow/cfd/PoissonSystem.hpp"
+#include "armorflow/cfd/PressureSolver.hpp"
+#include "armorflow/cfd/TurbulenceModel.hpp"
+#include "armorflow/common/Error.hpp"
+
+namespace armorflow::cfd {
+
+const char* toString(BoundaryType t) {
+  switch (t) {
+    case BoundaryType::Wall:
+      return "wall";
+    case BoundaryType::Inlet:
+      return "inlet";
+    case BoundaryType::Outlet:
+      return "outlet";
+    case BoundaryType::Outflow:
+      return "outflow";
+    case BoundaryType::FreeSlip:
+      return "free-slip";
+    case BoundaryType::Symmetry:
+      return "symmetry";
+  }
+  return "?";
+}
+
+const char* faceName(int face) {
+  static const char* n[6] = {"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
+  return (face >= 0 && face < 6) ? n[face] : "?";
+}
+
+namespace {
+
+using detail::deterministicSum;
+
+// Padded storage of a structured block: 2 ghost layers in x and y, and in z when nz > 1.
+struct Layout {
+  std::array<int, 3> n{1, 1, 1};
+  std::array<int, 3> g{0, 0, 0};
+  std::array<long, 3> s{1, 0, 0};
+  std::size_t size = 0;
+  void init(const std::array<int, 3>& counts, bool three) {
+    n = counts;
+    g = {2, 2, three ? 2 : 0};
+    s[0] = 1;
+    s[1] = n[0] + 2 * g[0];
+    s[2] = s[1] * (n[1] + 2 * g[1]);
+    size = static_cast<std::size_t>(s[2]) * static_cast<std::size_t>(n[2] + 2 * g[2]);
+  }
+  long idx(int i, int j, int k) const { return (i + g[0]) + s[1] * (j + g[1]) + s[2] * (k + g[2]); }
+};
+
+enum FaceType : std::uint8_t { Unknown = 0, Fixed = 1, OutletP = 2, Outflow = 3 };
+
+constexpr std::uint32_t kSaveVersion = 1;
+constexpr char kMagic[8] = {'A', 'F', 'C', 'F', 'D', 'S', 'T', '1'};
+
+}  // namespace
+
+struct FlowSolver::Impl {
+  CfdSettings set;
+  GridSpec grid;
+  Logger log{"cfd"};
+  bool three = false;
+  int ndim = 2;
+  std::array<double, 3> h{1, 1, 1}, A{1, 1, 1};
+  double V = 1.0, rho = 1000.0, nu = 1e-6;
+  Layout Lc;
+  std::array<Layout, 3> Lf;
+  const ConvectionScheme* conv = nullptr;
+  std::unique_ptr<PressureSolver> psolver;
+  std::unique_ptr<TurbulenceModel> turb;
+
+  // Face fields per component.
+  std::array<std::vector<double>, 3> u, uOld, F, epsF, epsFOld, aP, b, dco, src, unitInlet;
+  std::array<std::array<std::vector<double>, 6>, 3> nb;
+  std::array<std::vector<std::uint8_t>, 3> ftype, solidInt;
+  // Cell fields (Lc layout).
+  std::vector<double> p, eps, epsOld, epsTarget, nuEff, nut, kTurb, grainD, Kres, wallDist, strain;
+  std::vector<Vec3> solidVel, cellSource;
+  std::vector<std::uint8_t> solid;
+  PoissonSystem ps;
+  std::vector<double> pc;
+
+  double simTime = 0.0, lastDt = 0.0, Uin = 0.0, delta = 1.0;
+  bool hasOutlet = false;
+  long clamped = 0;
+  Vec3 applied{0, 0, 0}, dropped{0, 0, 0};
+  std::vector<ProbeSample> history;
+  double lastMaxDiv = 0.0;
+  int lastPressureIters = 0;
+
+  Impl(const CfdSettings& s, const GridSpec& gr);
+  void buildGeometry();
+  void classifyFaces();
+  void computeInletProfiles();
+  void computeWallDistance();
+  void applyBoundaryValues();
+  void facePorosity();
+  void fluxes();
+  void fillGhosts();
+  void fillCellGhosts(std::vector<double>& a) const;
+  void updateTurbulence();
+  void updateResistance();
+  void assemble(int d, double dt, double uref);
+  void relaxAndResidual(int d, double alpha, double& res, double& norm);
+  void sweep(int d, int colour);
+  void setOutletVelocities();
+  double buildPressure(double dt, double& contNorm);
+  void correct(double alphaP);
+  void distributeSource();
+  struct IterStats {
+    double mom = 0, cont = 0;
+    int pIters = 0;
+  };
+  IterStats iterate(double alphaU, double alphaP, double dt);
+  void checkFinite(const char* what) const;
+  [[noreturn]] void numericalFailure(const std::string& field, int i, int j, int k,
+                                     const std::string& what) const;
+  double maxDivergence() const;
+  double interpFace(int d, const Vec3& x) const;
+  double interpCell(const std::vector<double>& a, const Vec3& x) const;
+  bool isFluid(int i, int j, int k) const {
+    return !solid[static_cast<std::size_t>(Lc.idx(i, j, k))];
+  }
+  std::size_t gidx(int i, int j, int k) const { return grid.index(i, j, k); }
+};
+
+FlowSolver::Impl::Impl(const CfdSettings& s, const GridSpec& gr) : set(s), grid(gr) {
+  for (int d = 0; d < 3; ++d) {
+    if (gr.counts[static_cast<std::size_t>(d)] < 1)
+      throw configError(fmt() << "cfd grid: counts[" << d << "] = "
+                              << gr.counts[static_cast<std::size_t>(d)] << ", expected >= 1");
+    if (!(gr.spacing[d] > 0.0))
+      throw configError(fmt() << "cfd grid: spacing[" << d << "] = " << gr.spacing[d]
+                              << ", expected > 0 m");
+  }
+  three = gr.counts[2] > 1;
+  ndim = three ? 3 : 2;
+  for (int d = 0; d < 3; ++d) h[static_cast<std::size_t>(d)] = gr.spacing[d];
+  V = h[0] * h[1] * h[2];
+  for (int d = 0; d < 3; ++d) A[static_cast<std::size_t>(d)] = V / h[static_cast<std::size_t>(d)];
+  rho = set.density;
+  nu = set.viscosity / set.density;
+  conv = &findConvectionScheme(set.convectionScheme);
+  psolver = makePressureSolver(set.pressureSolver);
+  turb = makeTurbulenceModel(set.turbulenceModel);
+  if (!(set.velocityRelaxation > 0.0 && set.velocityRelaxation <= 1.0))
+    throw configError(fmt() << "cfd relaxation.velocity = " << set.velocityRelaxation
+                            << ", expected in (0, 1]");
+
+  Lc.init(gr.counts, three);
+  for (int d = 0; d < 3; ++d) {
+    auto n = gr.counts;
+    n[static_cast<std::size_t>(d)] += 1;
+    Lf[static_cast<std::size_t>(d)].init(n, three);
+    const std::size_t sz = Lf[static_cast<std::size_t>(d)].size;
+    for (auto* v : {&u[d], &uOld[d], &F[d], &epsF[d], &epsFOld[d], &aP[d], &b[d], &dco[d], &src[d],
+                    &unitInlet[d]})
+      v->assign(sz, 0.0);
+    for (auto& a : nb[static_cast<std::size_t>(d)]) a.assign(sz, 0.0);
+    ftype[static_cast<std::size_t>(d)].assign(sz, Fixed);
+    solidInt[static_cast<std::size_t>(d)].assign(sz, 0);
+  }
+  for (auto* v :
+       {&p, &eps, &epsOld, &epsTarget, &nuEff, &nut, &kTurb, &grainD, &Kres, &wallDist, &strain})
+    v->assign(Lc.size, 0.0);
+  solidVel.assign(Lc.size, Vec3::Zero());
+  cellSource.assign(grid.cellCount(), Vec3::Zero());
+  solid.assign(Lc.size, 0);
+  std::fill(nuEff.begin(), nuEff.end(), nu);
+  ps.resize(gr.counts);
+  pc.assign(ps.size, 0.0);
+
+  buildGeometry();
+  classifyFaces();
+  computeInletProfiles();
+  computeWallDistance();
+  facePorosity();
+  epsOld = eps;
+  epsTarget = eps;
+  epsFOld = epsF;
+  fillCellGhosts(eps);
+  applyBoundaryValues();
+  fluxes();
+}
+
+void FlowSolver::Impl::buildGeometry() {
+  const auto& n = grid.counts;
+  std::fill(eps.begin(), eps.end(), 1.0);
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const Vec3 c = grid.cellCentre(i, j, k);
+        const auto q = static_cast<std::size_t>(Lc.idx(i, j, k));
+        bool s = false;
+        for (const auto& bx : set.boxes)
+          if ((c.array() >= bx.min.array()).all() && (c.array() <= bx.max.array()).all()) s = true;
+        for (const auto& pr : set.prisms) {
+          if (c.x() < pr.xMin || c.x() > pr.xMax) continue;
+          // Point in triangle (y, z) by signs of the edge cross products.
+          const auto& P = pr.yz;
+          auto cross = [&](int a, int bb) {
+            const auto& pa = P[static_cast<std::size_t>(a)];
+            const auto& pb = P[static_cast<std::size_t>(bb)];
+            return (pb[0] - pa[0]) * (c.z() - pa[1]) - (pb[1] - pa[1]) * (c.y() - pa[0]);
+          };
+          const double c0 = cross(0, 1), c1 = cross(1, 2), c2 = cross(2, 0);
+          if ((c0 >= 0 && c1 >= 0 && c2 >= 0) || (c0 <= 0 && c1 <= 0 && c2 <= 0)) s = true;
+        }
+        for (const auto& z : set.porousZones)
+          if ((c.array() >= z.min.array()).all() && (c.array() <= z.max.array()).all()) {
+            eps[q] = z.porosity;
+            grainD[q] = z.grainDiameter;
+          }
+        if (s) {
+          solid[q] = 1;
+          eps[q] = 0.0;
+          grainD[q] = 0.0;
+        }
+      }
+}
+
+void FlowSolver::Impl::classifyFaces() {
+  hasOutlet = false;
+  for (int d = 0; d < 3; ++d) {
+    const auto ud = static_cast<std::size_t>(d);
+    const Layout& L = Lf[ud];
+    if (d == 2 && !three) continue;  // w does not exist in 2D: all faces fixed at 0
+    for (int k = 0; k < L.n[2]; ++k)
+      for (int j = 0; j < L.n[1]; ++j)
+        for (int i = 0; i < L.n[0]; ++i) {
+          const long f = L.idx(i, j, k);
+          std::array<int, 3> c{i, j, k};
+          const int id = c[ud];
+          const bool lowB = id == 0, highB = id == L.n[ud] - 1;
+          // Adjacent cells.
+          std::array<int, 3> cm = c;
+          cm[ud] -= 1;
+          const bool mSolid = lowB ? true : !isFluid(cm[0], cm[1], cm[2]);
+          const bool pSolid = highB ? true : !isFluid(c[0], c[1], c[2]);
+          const bool mIn = !lowB, pIn = !highB;
+          const bool mFluid = mIn && !mSolid, pFluid = pIn && !pSolid;
+          std::uint8_t t = Fixed;
+          if (mFluid && pFluid) {
+            t = Unknown;
+          } else if ((lowB && pFluid) || (highB && mFluid)) {
+            const auto& bc = set.boundary[static_cast<std::size_t>(2 * d + (highB ? 1 : 0))];
+            if (bc.type == BoundaryType::Outlet) {
+              t = OutletP;
+              hasOutlet = true;
+            } else if (bc.type == BoundaryType::Outflow) {
+              t = Outflow;
+            }
+          }
+          ftype[ud][static_cast<std::size_t>(f)] = t;
+          // Solid-internal: no fluid cell on either side (the wall of a blocked region is half a
+          // cell away from the neighbouring tangential face).
+          solidInt[ud][static_cast<std::size_t>(f)] = (!mFluid && !pFluid) ? 1 : 0;
+        }
+  }
+}
+
+void FlowSolver::Impl::computeInletProfiles() {
+  for (int face = 0; face < 6; ++face) {
+    const auto& bc = set.boundary[static_cast<std::size_t>(face)];
+    if (bc.type != BoundaryType::Inlet) continue;
+    const int d = face / 2;
+    if (d == 2 && !three) continue;
+    const auto ud = static_cast<std::size_t>(d);
+    const bool high = face % 2 == 1;
+    const Layout& L = Lf[ud];
+    const int ax = set.inlet.profileAxis;
+    const double H = grid.spacing[ax] * grid.counts[static_cast<std::size_t>(ax)];
+    double sum = 0.0;
+    int count = 0;
+    std::vector<std::pair<long, double>> vals;
+    const int id = high ? L.n[ud] - 1 : 0;
+    for (int k = 0; k < L.n[2]; ++k)
+      for (int j = 0; j < L.n[1]; ++j)
+        for (int i = 0; i < L.n[0]; ++i) {
+          std::array<int, 3> c{i, j, k};
+          if (c[ud] != id) continue;
+          const long f = L.idx(i, j, k);
+          std::array<int, 3> cell = c;
+          if (high) cell[ud] -= 1;
+          if (!isFluid(cell[0], cell[1], cell[2])) continue;
+          double w = 1.0;
+          if (ax != d) {
+            const double sPos = (c[static_cast<std::size_t>(ax)] + 0.5) * grid.spacing[ax];
+            const double eta = sPos / H;
+            switch (set.inlet.profile) {
+              case InletProfile::Uniform:
+                w = 1.0;
+                break;
+              case InletProfile::PowerLaw:
+                w = std::pow(eta, set.inlet.powerExponent);
+                break;
+              case InletProfile::Parabolic:
+                w = eta * (1.0 - eta);
+                break;
+              case InletProfile::LogLaw: {
+                const double ks = set.inlet.roughness > 0 ? set.inlet.roughness : 1e-3 * H;
+                const double z0 = ks / 30.0;
+                w = std::max(0.0, std::log(std::max(sPos, z0) / z0));
+                break;
+              }
+            }
+          }
+          vals.emplace_back(f, w);
+          sum += w;
+          ++count;
+        }
+    const double mean = count > 0 ? sum / count : 1.0;
+    const double sign = high ? -1.0 : 1.0;  // inward normal
+    for (const auto& [f, w] : vals)
+      unitInlet[ud][static_cast<std::size_t>(f)] = mean > 0 ? sign * w / mean : 0.0;
+  }
+}
+
+void FlowSolver::Impl::computeWallDistance() {
+  const auto& n = grid.counts;
+  const double big = 1e300;
+  std::fill(wallDist.begin(), wallDist.end(), big);
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const auto q = static_cast<std::size_t>(Lc.idx(i, j, k));
+        if (solid[q]) {
+          wallDist[q] = 0.0;
+          continue;
+        }
+        const std::array<int, 3> c{i, j, k};
+        double dmin = big;
+        for (int face = 0; face < 2 * ndim; ++face) {
+          if (set.boundary[static_cast<std::size_t>(face)].type != BoundaryType::Wall) continue;
+          const int d = face / 2;
+          const auto ud = static_cast<std::size_t>(d);
+          const double pos = (c[ud] + 0.5) * h[ud];
+          const double dist = (face % 2 == 0) ? pos : n[ud] * h[ud] - pos;
+          dmin = std::min(dmin, dist);
+        }
+        wallDist[q] = dmin;
+      }
+  // Solid cells: propagate distances (chamfer sweeps), a cell next to a solid is h/2 away.
+  bool anySolid = std::any_of(solid.begin(), solid.end(), [](std::uint8_t v) { return v != 0; });
+  if (anySolid) {
+    for (int sweepNo = 0; sweepNo < 4; ++sweepNo) {
+      const bool fwd = sweepNo % 2 == 0;
+      for (int kk = 0; kk < n[2]; ++kk)
+        for (int jj = 0; jj < n[1]; ++jj)
+          for (int ii = 0; ii < n[0]; ++ii) {
+            const int i = fwd ? ii : n[0] - 1 - ii, j = fwd ? jj : n[1] - 1 - jj,
+                      k = fwd ? kk : n[2] - 1 - kk;
+            const auto q = static_cast<std::size_t>(Lc.idx(i, j, k));
+            if (solid[q]) continue;
+            const std::array<int, 3> c{i, j, k};
+            for (int d = 0; d < ndim; ++d) {
+              const auto ud = static_cast<std::size_t>(d);
+              for (int sgn = -1; sgn <= 1; sgn += 2) {
+                std::array<int, 3> m = c;
+                m[ud] += sgn;
+                if (m[ud] < 0 || m[ud] >= n[ud]) continue;
+                const auto qm = static_cast<std::size_t>(Lc.idx(m[0], m[1], m[2]));
+                const double cand = solid[qm] ? 0.5 * h[ud] : wallDist[qm] + h[ud];
+                wallDist[q] = std::min(wallDist[q], cand);
+              }
+            }
+          }
+    }
+  }
+  double maxD = 0.0;
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const auto q = static_cast<std::size_t>(Lc.idx(i, j, k));
+        if (wallDist[q] >= big) wallDist[q] = 1e3;  // no walls at all
+        maxD = std::max(maxD, wallDist[q]);
+      }
+  delta = set.mixingLengthDelta > 0 ? set.mixingLengthDelta
+                                    : maxD + 0.5 * *std::min_element(h.begin(), h.begin() + ndim);
+}
+
+// Fixed normal velocities on boundary faces (inlet profile, walls = 0).
+void FlowSolver::Impl::applyBoundaryValues() {
+  for (int d = 0; d < ndim; ++d) {
+    const auto ud = static_cast<std::size_t>(d);
+    const Layout& L = Lf[ud];
+    for (int side = 0; side < 2; ++side) {
+      const auto& bc = set.boundary[static_cast<std::size_t>(2 * d + side)];
+      if (bc.type != BoundaryType::Inlet) continue;
+      const int id = side == 0 ? 0 : L.n[ud] - 1;
+      for (int k = 0; k < L.n[2]; ++k)
+        for (int j = 0; j < L.n[1]; ++j)
+          for (int i = 0; i < L.n[0]; ++i) {
+            std::array<int, 3> c{i, j, k};
+            if (c[ud] != id) continue;
+            const auto f = static_cast<std::size_t>(L.idx(i, j, k));
+            if (ftype[ud][f] == Fixed) u[ud][f] = Uin * unitInlet[ud][f];
+          }
+    }
+  }
+}
+
+void FlowSolver::Impl::fillCellGhosts(std::vector<double>& a) const {
+  const auto& n = grid.counts;
+  for (int d = 0; d < ndim; ++d) {
+    const auto ud = static_cast<std::size_t>(d);
+    const int o1 = (d + 1) % 3, o2 = (d + 2) % 3;
+    const auto uo1 = static_cast<std::size_t>(o1), uo2 = static_cast<std::size_t>(o2);
+    for (int b2 = 0; b2 < n[uo2]; ++b2)
+      for (int b1 = 0; b1 < n[uo1]; ++b1) {
+        std::array<int, 3> c{};
+        c[uo1] = b1;
+        c[uo2] = b2;
+        for (int m = 1; m <= 2; ++m) {
+          auto cl = c, cg = c, ch = c, cgh = c;
+          cl[ud] = 0;
+          cg[ud] = -m;
+          ch[ud] = n[ud] - 1;
+          cgh[ud] = n[ud] - 1 + m;
+          a[static_cast<std::size_t>(Lc.idx(cg[0], cg[1], cg[2]))] =
+              a[static_cast<std::size_t>(Lc.idx(cl[0], cl[1], cl[2]))];
+          a[static_cast<std::size_t>(Lc.idx(cgh[0], cgh[1], cgh[2]))] =
+              a[static_cast<std::size_t>(Lc.idx(ch[0], ch[1], ch[2]))];
+        }
+      }
+  }
+}
+
+void FlowSolver::Impl::facePorosity() {
+  for (int d = 0; d < 3; ++d) {
+    const auto ud = static_cast<std::size_t>(d);
+    const Layout& L = Lf[ud];
+    std::fill(epsF[ud].begin(), epsF[ud].end(), 0.0);
+    if (d == 2 && !three) continue;
+    for (int k = 0; k < L.n[2]; ++k)
+      for (int j = 0; j < L.n[1]; ++j)
+        for (int i = 0; i < L.n[0]; ++i) {
+          std::array<int, 3> c{i, j, k};
+          const auto f = static_cast<std::size_t>(L.idx(i, j, k));
+          const int id = c[ud];
+          auto cm = c;
+          cm[ud] -= 1;
+          const bool lowB = id == 0, highB = id == L.n[ud] - 1;
+          double e = 0.0;
+          if (lowB) {
+            const auto q = static_cast<std::size_t>(Lc.idx(c[0], c[1], c[2]));
+            e = solid[q] ? 0.0 : eps[q];
+          } else if (highB) {
+            const auto q = static_cast<std::size_t>(Lc.idx(cm[0], cm[1], cm[2]));
+            e = solid[q] ? 0.0 : eps[q];
+          } else {
+            const auto q1 = static_cast<std::size_t>(Lc.idx(cm[0], cm[1], cm[2]));
+            const auto q2 = static_cast<std::size_t>(Lc.idx(c[0], c[1], c[2]));
+            e = (solid[q1] || solid[q2]) ? 0.0 : 0.5 * (eps[q1] + eps[q2]);
+          }
+          epsF[ud][f] = e;
+        }
+    // Tangential ghosts: copy (used in edge averages of the porosity).
+    for (int e2 = 0; e2 < ndim; ++e2) {
+      if (e2 == d) continue;
+      const auto ue = static_cast<std::size_t>(e2);
+      const int o = 3 - d - e2;
+      const auto uo = static_cast<std::size_t>(o);
+      for (int b2 = 0; b2 < L.n[uo]; ++b2)
+        for (int b1 = 0; b1 < L.n[ud]; ++b1) {
+          std::array<int, 3> c{};
+          c[ud] = b1;
+          c[uo] = b2;
+          for (int m = 1; m <= 2; ++m) {
+            auto lo = c, lg = c, hi = c, hg = c;
+            lo[ue] = 0;
+            lg[ue] = -m;
+            hi[ue] = L.n[ue] - 1;
+            hg[ue] = L.n[ue] - 1 + m;
+            epsF[ud][static_cast<std::size_t>(L.idx(lg[0], lg[1], lg[2]))] =
+                epsF[ud][static_cast<std::size_t>(L.idx(lo[0], lo[1], lo[2]))];
+            epsF[ud][static_cast<std::size_t>(L.idx(hg[0], hg[1], hg[2]))] =
+                epsF[ud][static_cast<std::size_t>(L.idx(hi[0], hi[1], hi[2]))];
+          }
+        }
+    }
+  }
+}
+
+void FlowSolver::Impl::fluxes() {
+  for (int d = 0; d < ndim; ++d) {
+    const auto ud = static_cast<std::size_t>(d);
+    const double a = A[ud];
+    const auto& uu = u[ud];
+    const auto& ee = epsF[ud];
+    auto& ff = F[ud];
+#pragma omp parallel for schedule(static) if (detail::parallelWorth(Lc.size))
+    for (std::size_t f = 0; f < ff.size(); ++f) ff[f] = ee[f] * uu[f] * a;
+  }
+}
+
+// Ghost values of the face velocities for the high-order stencils and the implicit folding.
+void FlowSolver::Impl::fillGhosts() {
+  for (int d = 0; d < ndim; ++d) {
+    const auto ud = static_cast<std::size_t>(d);
+    const Layout& L = Lf[ud];
+    auto& uu = u[ud];
+    for (int e = 0; e < ndim; ++e) {
+      const auto ue = static_cast<std::size_t>(e);
+      // Loop over the two other directions of layout L.
+      const int o1 = (e + 1) % 3, o2 = (e + 2) % 3;
+      const auto uo1 = static_cast<std::size_t>(o1), uo2 = static_cast<std::size_t>(o2);
+      double alphaLo = 1, betaLo = 0, alphaHi = 1, betaHi = 0;
+      if (e != d) {
+        for (int side = 0; side < 2; ++side) {
+          const auto& bc = set.boundary[static_cast<std::size_t>(2 * e + side)];
+          double al = 1, be = 0;
+          if (bc.type == BoundaryType::Wall) {
+            al = -1;
+            be = 2.0 * bc.wallVelocity[d];
+          } else if (bc.type == BoundaryType::Inlet) {
+            al = -1;
+            be = 0;
+          }
+          (side == 0 ? alphaLo : alphaHi) = al;
+          (side == 0 ? betaLo : betaHi) = be;
+        }
+      }
+      for (int b2 = 0; b2 < L.n[uo2]; ++b2)
+        for (int b1 = 0; b1 < L.n[uo1]; ++b1) {
+          std::array<int, 3> c{};
+          c[uo1] = b1;
+          c[uo2] = b2;
+          auto at = [&](int x) {
+            auto cc = c;
+            cc[ue] = x;
+            return static_cast<std::size_t>(L.idx(cc[0], cc[1], cc[2]));
+          };
+          const int n = L.n[ue];
+          for (int m = 1; m <= 2; ++m) {
+            if (e == d) {
+              uu[at(-m)] = 2.0 * uu[at(0)] - uu[at(std::min(m, n - 1))];
+              uu[at(n - 1 + m)] = 2.0 * uu[at(n - 1)] - uu[at(std::max(n - 1 - m, 0))];
+            } else {
+              uu[at(-m)] = alphaLo * uu[at(std::min(m - 1, n - 1))] + betaLo;
+              uu[at(n - 1 + m)] = alphaHi * uu[at(std::max(n - m, 0))] + betaHi;
+            }
+          }
+        }
+    }
+  }
+}
+
+void FlowSolver::Impl::updateTurbulence() {
+  if (set.turbulenceModel == "laminar") return;
+  const auto& n = grid.counts;
+  // Cell-centred velocity gradient from the staggered fields (central differences of the
+  // cell-centred interpolants; normal derivatives directly from the faces).
+#pragma omp parallel for collapse(2) schedule(static) if (detail::parallelWorth(Lc.size))
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const auto q = static_cast<std::size_t>(Lc.idx(i, j, k));
+        if (solid[q]) {
+          strain[q] = 0.0;
+          continue;
+        }
+        double G[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+        for (int d = 0; d < ndim; ++d) {
+          const auto ud = static_cast<std::size_t>(d);
+          const Layout& L = Lf[ud];
+          const long f = L.idx(i, j, k);
+          const auto& uu = u[ud];
+          for (int e = 0; e < ndim; ++e) {
+            const auto ue = static_cast<std::size_t>(e);
+            const long s = L.s[ue];
+            if (e == d) {
+              G[d][e] =
+                  (uu[static_cast<std::size_t>(f + s)] - uu[static_cast<std::size_t>(f)]) / h[ue];
+            } else {
+              const double up = 0.5 * (uu[static_cast<std::size_t>(f + s)] +
+                                       uu[static_cast<std::size_t>(f + s + L.s[ud])]);
+              const double um = 0.5 * (uu[static_cast<std::size_t>(f - s)] +
+                                       uu[static_cast<std::size_t>(f - s + L.s[ud])]);
+              G[d][e] = (up - um) / (2.0 * h[ue]);
+            }
+          }
+        }
+        double s2 = 0.0;
+        for (int a = 0; a < 3; ++a)
+          for (int c = 0; c < 3; ++c) {
+            const double sij = 0.5 * (G[a][c] + G[c][a]);
+            s2 += 2.0 * sij * sij;
+          }
+        strain[q] = std::sqrt(s2);
+      }
+  TurbulenceInputs in;
+  in.strainRate = &strain;
+  in.wallDistance = &wallDist;
+  in.kappa = set.kappa;
+  in.delta = delta;
+  in.cmu = set.cmu;
+  turb->update(in, nut, kTurb);
+#pragma omp parallel for schedule(static) if (detail::parallelWorth(Lc.size))
+  for (std::size_t q = 0; q < Lc.size; ++q) nuEff[q] = solid[q] ? nu : nu + nut[q];
+  fillCellGhosts(nuEff);
+}
+
+void FlowSolver::Impl::updateResistance() {
+  const auto& n = grid.counts;
+  const double mu = set.viscosity;
+#pragma omp parallel for collapse(2) schedule(static) if (detail::parallelWorth(Lc.size))
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const auto q = static_cast<std::size_t>(Lc.idx(i, j, k));
+        if (solid[q] || grainD[q] <= 0.0 || eps[q] >= 1.0) {
+          Kres[q] = 0.0;
+          continue;
+        }
+        Vec3 uc(0, 0, 0);
+        for (int d = 0; d < ndim; ++d) {
+          const auto ud = static_cast<std::size_t>(d);
+          const long f = Lf[ud].idx(i, j, k);
+          uc[d] = 0.5 * (u[ud][static_cast<std::size_t>(f)] +
+                         u[ud][static_cast<std::size_t>(f + Lf[ud].s[ud])]);
+        }
+        const double e = eps[q];
+        const double Usup = e * (uc - solidVel[q]).norm();
+        // Ergun beta (Pa s/m^2); the face force R = -eps_f^2 beta_f (u - u_s) reproduces
+        // dP/L = beta U with the -eps grad p term (docs/cfd.md).
+        Kres[q] = ergunCoefficient(e, grainD[q], rho, mu, Usup);
+      }
+}
+
+void FlowSolver::Impl::assemble(int d, double dt, double uref) {
+  const double hmin = *std::min_element(h.begin(), h.begin() + ndim);
+  const double pseudo =
+      (dt <= 0.0 && set.steadyPseudoCourant > 0.0) ? uref / (set.steadyPseudoCourant * hmin) : 0.0;
+  const auto ud = static_cast<std::size_t>(d);
+  const Layout& L = Lf[ud];
+  const auto& uu = u[ud];
+  auto& ap = aP[ud];
+  auto& bb = b[ud];
+  auto& NB = nb[ud];
+  const auto& ft = ftype[ud];
+  const FaceValueFn ho = conv->faceValue;
+  const bool wallFn = turb->usesWallFunctions();
+  const auto& ncell = grid.counts;
+
+#pragma omp parallel for collapse(2) schedule(static) if (detail::parallelWorth(Lc.size))
+  for (int k = 0; k < L.n[2]; ++k)
+    for (int j = 0; j < L.n[1]; ++j) {
+      for (int i = 0; i < L.n[0]; ++i) {
+        const long f = L.idx(i, j, k);
+        const auto uf = static_cast<std::size_t>(f);
+        if (ft[uf] != Unknown) {
+          ap[uf] = 1.0;
+          bb[uf] = uu[uf];
+          for (int m = 0; m < 6; ++m) NB[static_cast<std::size_t>(m)][uf] = 0.0;
+          continue;
+        }
+        const std::array<int, 3> c{i, j, k};
+        const long cp = Lc.idx(i, j, k);
+        const long cm = cp - Lc.s[ud];
+        const auto ucp = static_cast<std::size_t>(cp), ucm = static_cast<std::size_t>(cm);
+        double a0 = 0.0, rhs = 0.0;
+        auto U = [&](long x) { return uu[static_cast<std::size_t>(x)]; };
+        for (int e = 0; e < ndim; ++e) {
+          const auto ue = static_cast<std::size_t>(e);
+          const long se = L.s[ue];
+          const double Ae = A[ue], he = h[ue];
+          if (e == d) {
+            const auto& Fd = F[ud];
+            const double Fp = 0.5 * (Fd[uf] + Fd[static_cast<std::size_t>(f + se)]);
+            const double Fm = 0.5 * (Fd[static_cast<std::size_t>(f - se)] + Fd[uf]);
+            const double Dp = nuEff[ucp] * eps[ucp] * Ae / he;
+            const double Dm = nuEff[ucm] * eps[ucm] * Ae / he;
+            const double ae = Dp + std::max(-Fp, 0.0), aw = Dm + std::max(Fm, 0.0);
+            NB[2 * ue + 1][uf] = ae;
+            NB[2 * ue][uf] = aw;
+            a0 += ae + aw;
+            if (ho) {
+              if (Fp >= 0)
+                rhs -= Fp * (ho(U(f - se), U(f), U(f + se)) - U(f));
+              else
+                rhs -= Fp * (ho(U(f + 2 * se), U(f + se), U(f)) - U(f + se));
+              if (Fm >= 0)
+                rhs += Fm * (ho(U(f - 2 * se), U(f - se), U(f)) - U(f - se));
+              else
+                rhs += Fm * (ho(U(f + se), U(f), U(f - se)) - U(f));
+            }
+          } else {
+            const Layout& Le = Lf[ue];
+            const auto& Fe = F[ue];
+            auto cmc = c;
+            cmc[ud] -= 1;
+            const long fem = Le.idx(cmc[0], cmc[1], cmc[2]);
+            const long fep = Le.idx(c[0], c[1], c[2]);
+            const long sEe = Le.s[ue];
+            const double Fp = 0.5 * (Fe[static_cast<std::size_t>(fem + sEe)] +
+                                     Fe[static_cast<std::size_t>(fep + sEe)]);
+            const double Fm =
+                0.5 * (Fe[static_cast<std::size_t>(fem)] + Fe[static_cast<std::size_t>(fep)]);
+            const long sc = Lc.s[ue];
+            for (int side = 0; side < 2; ++side) {
+              const bool plus = side == 1;
+              const double Fs = plus ? Fp : Fm;
+              const long off = plus ? se : -se;
+              const long csh = plus ? sc : -sc;
+              const double nuEdge =
+                  0.25 * (nuEff[ucm] + nuEff[ucp] + nuEff[static_cast<std::size_t>(cm + csh)] +
+                          nuEff[static_cast<std::size_t>(cp + csh)]);
+              const bool atBoundary = plus ? (c[ue] == ncell[ue] - 1) : (c[ue] == 0);
+              const double inflow = plus ? std::max(-Fs, 0.0) : std::max(Fs, 0.0);
+              const std::size_t slot = 2 * ue + (plus ? 1 : 0);
+              if (atBoundary || solidInt[ud][static_cast<std::size_t>(f + off)]) {
+                NB[slot][uf] = 0.0;
+                double alpha = -1.0, beta = 0.0;
+                double ks = 0.0;
+                bool isWall = true;
+                if (atBoundary) {
+                  const auto& bc = set.boundary[2 * ue + (plus ? 1 : 0)];
+                  isWall = bc.type == BoundaryType::Wall;
+                  ks = bc.roughness;
+                  if (isWall)
+                    beta = 2.0 * bc.wallVelocity[d];
+                  else if (bc.type != BoundaryType::Inlet)
+                    alpha = 1.0;
+                }
+                const double D = nuEdge * epsF[ud][uf] * Ae / he;
+                if (isWall && wallFn) {
+                  const double Uw = 0.5 * beta;
+                  const double du = std::abs(U(f) - Uw);
+                  const double us = wallFrictionVelocity(du, 0.5 * he, ks, nu, set.kappa);
+                  const double Dw = du > 1e-12 ? std::max(2.0 * nu * epsF[ud][uf] * Ae / he,
+                                                          epsF[ud][uf] * Ae * us * us / du)
+                                               : 2.0 * nu * epsF[ud][uf] * Ae / he;
+                  a0 += Dw;
+                  rhs += Dw * Uw;
+                } else {
+                  a0 += D * (1.0 - alpha);
+                  rhs += D * beta;
+                }
+                if (alpha < 0) {
+                  a0 += inflow;
+                  rhs += inflow * 0.5 * beta;
+                }
+              } else {
+                const double epsEdge =
+                    0.5 * (epsF[ud][uf] + epsF[ud][static_cast<std::size_t>(f + off)]);
+                const double D = nuEdge * epsEdge * Ae / he;
+                const double a = D + inflow;
+                NB[slot][uf] = a;
+                a0 += a;
+                if (ho) {
+                  if (plus) {
+                    if (Fs >= 0)
+                      rhs -= Fs * (ho(U(f - se), U(f), U(f + se)) - U(f));
+                    else
+                      rhs -= Fs * (ho(U(f + 2 * se), U(f + se), U(f)) - U(f + se));
+                  } else {
+                    if (Fs >= 0)
+                      rhs += Fs * (ho(U(f - 2 * se), U(f - se), U(f)) - U(f - se));
+                    else
+                      rhs += Fs * (ho(U(f + se), U(f), U(f - se)) - U(f));
+                  }
+                }
+              }
+            }
+          }
+        }
+        const double ef = epsF[ud][uf];
+        if (dt > 0.0) {
+          const double at = V * epsFOld[ud][uf] / dt;
+          a0 += at;
+          rhs += at * uOld[ud][uf];
+        } else if (pseudo > 0.0) {
+          const double at = V * ef * pseudo;
+          a0 += at;
+          rhs += at * uu[uf];
+        }
+        const double K = ef * ef * 0.5 * (Kres[ucm] + Kres[ucp]);
+        if (K > 0.0) {
+          const double ak = V * K / rho;
+          a0 += ak;
+          rhs += ak * 0.5 * (solidVel[ucm][d] + solidVel[ucp][d]);
+        }
+        rhs += src[ud][uf] / rho;
+        rhs -= ef * A[ud] * (p[ucp] - p[ucm]) / rho;
+        ap[uf] = a0;
+        bb[uf] = rhs;
+      }
+    }
+}
+
+void FlowSolver::Impl::relaxAndResidual(int d, double alpha, double& res, double& norm) {
+  const auto ud = static_cast<std::size_t>(d);
+  const Layout& L = Lf[ud];
+  auto& uu = u[ud];
+  auto& ap = aP[ud];
+  auto& bb = b[ud];
+  const auto& NB = nb[ud];
+  const auto& ft = ftype[ud];
+  double r = 0.0, nrm = 0.0;
+#pragma omp parallel for collapse(2) schedule(static) reduction(+ : r, nrm) if (detail::parallelWorth(Lc.size))
+  for (int k = 0; k < L.n[2]; ++k)
+    for (int j = 0; j < L.n[1]; ++j)
+      for (int i = 0; i < L.n[0]; ++i) {
+        const auto f = static_cast<std::size_t>(L.idx(i, j, k));
+        if (ft[f] != Unknown) continue;
+        double s = bb[f] - ap[f] * uu[f];
+        for (int e = 0; e < ndim; ++e) {
+          const auto ue = static_cast<std::size_t>(e);
+          const auto se = static_cast<std::size_t>(L.s[ue]);
+          s += NB[2 * ue][f] * uu[f - se] + NB[2 * ue + 1][f] * uu[f + se];
+        }
+        r += std::abs(s);
+        nrm += ap[f];
+        const double apr = ap[f] / alpha;
+        bb[f] += (apr - ap[f]) * uu[f];
+        ap[f] = apr;
+      }
+  res = r;
+  norm = nrm;
+}
+
+void FlowSolver::Impl::sweep(int d, int colour) {
+  const auto ud = static_cast<std::size_t>(d);
+  const Layout& L = Lf[ud];
+  double* uu = u[ud].data();
+  const double* ap = aP[ud].data();
+  const double* bb = b[ud].data();
+  const double *w = nb[ud][0].data(), *ea = nb[ud][1].data(), *so = nb[ud][2].data(),
+               *no = nb[ud][3].data(), *bo = nb[ud][4].data(), *to = nb[ud][5].data();
+  const std::uint8_t* ft = ftype[ud].data();
+  const long sy = L.s[1], sz = L.s[2];
+  const bool th = three;
+#pragma omp parallel for collapse(2) schedule(static) if (detail::parallelWorth(Lc.size))
+  for (int k = 0; k < L.n[2]; ++k)
+    for (int j = 0; j < L.n[1]; ++j) {
+      const long base = L.idx(0, j, k);
+      for (int i = (j + k + colour) & 1; i < L.n[0]; i += 2) {
+        const long f = base + i;
+        if (ft[f] != Unknown) continue;
+        double s =
+            bb[f] + w[f] * uu[f - 1] + ea[f] * uu[f + 1] + so[f] * uu[f - sy] + no[f] * uu[f + sy];
+        if (th) s += bo[f] * uu[f - sz] + to[f] * uu[f + sz];
+        uu[f] = s / ap[f];
+      }
+    }
+}
+
+void FlowSolver::Impl::setOutletVelocities() {
+  double needed = 0.0, extrap = 0.0;
+  bool anyOutflow = false;
+  for (int d = 0; d < ndim; ++d) {
+    const auto ud = static_cast<std::size_t>(d);
+    const Layout& L = Lf[ud];
+    for (int side = 0; side < 2; ++side) {
+      const int id = side == 0 ? 0 : L.n[ud] - 1;
+      const long inward = side == 0 ? L.s[ud] : -L.s[ud];
+      const double sgn = side == 0 ? 1.0 : -1.0;  // inflow positive
+      for (int k = 0; k < L.n[2]; ++k)
+        for (int j = 0; j < L.n[1]; ++j)
+          for (int i = 0; i < L.n[0]; ++i) {
+            std::array<int, 3> c{i, j, k};
+            if (c[ud] != id) continue;
+            const auto f = static_cast<std::size_t>(L.idx(i, j, k));
+            const std::uint8_t t = ftype[ud][f];
+            if (t == OutletP) {
+              // Fixed pressure (OpenFOAM-like): zero-gradient pseudo-velocity u^ = u + d dp of
+              // the adjacent interior face, plus the pressure drop over the half cell to the
+              // boundary value, so the Dirichlet pressure enters the predictor.
+              const auto fi = static_cast<std::size_t>(static_cast<long>(f) + inward);
+              if (ftype[ud][fi] != Unknown || aP[ud][fi] <= 0.0) continue;
+              std::array<int, 3> ci = c;  // interior cell next to the boundary
+              if (side == 1) ci[ud] -= 1;
+              const auto cIn = static_cast<std::size_t>(Lc.idx(ci[0], ci[1], ci[2]));
+              const auto cNext = static_cast<std::size_t>(static_cast<long>(cIn) +
+                                                          (side == 0 ? 1 : -1) * Lc.s[ud]);
+              const double dpi = side == 0 ? p[cNext] - p[cIn] : p[cIn] - p[cNext];
+              const double uhat = u[ud][fi] + epsF[ud][fi] * A[ud] * dpi / (rho * aP[ud][fi]);
+              const double pb = set.boundary[static_cast<std::size_t>(2 * d + side)].pressure;
+              const double dpb = side == 0 ? p[cIn] - pb : pb - p[cIn];
+              u[ud][f] = uhat - 2.0 * epsF[ud][f] * A[ud] * dpb / (rho * aP[ud][fi]);
+            } else if (t == Outflow) {
+              const double ui = u[ud][static_cast<std::size_t>(static_cast<long>(f) + inward)];
+              u[ud][f] = ui;
+              anyOutflow = true;
+              extrap -= sgn * epsF[ud][f] * ui * A[ud];
+            } else {
+              needed += sgn * epsF[ud][f] * u[ud][f] * A[ud];
+            }
+          }
+    }
+  }
+  if (!anyOutflow || hasOutlet) return;
+  // Outflow faces carry what enters (minus the storage of a changing porosity).
+  if (lastDt > 0.0) {
+    double stor = 0.0;
+    for (std::size_t q = 0; q < Lc.size; ++q) stor += (eps[q] - epsOld[q]) * V / lastDt;
+    needed -= stor;
+  }
+  const double scale = std::abs(extrap) > 1e-300 ? needed / extrap : 0.0;
+  for (int d = 0; d < ndim; ++d) {
+    const auto ud = static_cast<std::size_t>(d);
+    for (std::size_t f = 0; f < u[ud].size(); ++f)
+      if (ftype[ud][f] == Outflow) u[ud][f] *= scale;
+  }
+}
+
+double FlowSolver::Impl::buildPressure(double dt, double& contNorm) {
+  const auto& n = grid.counts;
+  const bool simplec = set.simplec;
+  // Pressure-correction coefficients of the faces.
+  for (int d = 0; d < ndim; ++d) {
+    const auto ud = static_cast<std::size_t>(d);
+    const Layout& L = Lf[ud];
+    const auto& NB = nb[ud];
+#pragma omp parallel for schedule(static) if (detail::parallelWorth(Lc.size))
+    for (std::size_t f = 0; f < L.size; ++f) {
+      const std::uint8_t t = ftype[ud][f];
+      if (t == Unknown) {
+        double a = aP[ud][f];
+        if (simplec) {
+          double s = 0.0;
+          for (int m = 0; m < 2 * ndim; ++m) s += NB[static_cast<std::size_t>(m)][f];
+          a = std::max(a - s, 1e-3 * a);
+        }
+        dco[ud][f] = epsF[ud][f] * A[ud] / a;
+      } else {
+        dco[ud][f] = 0.0;
+      }
+    }
+    // Outlet faces: half-cell distance to the Dirichlet value; coefficient of the neighbour.
+    for (std::size_t f = 0; f < L.size; ++f) {
+      if (ftype[ud][f] != OutletP) continue;
+      // Find the adjacent interior face on the inward side.
+      const long fl = static_cast<long>(f);
+      const long inwardLow = fl + L.s[ud], inwardHigh = fl - L.s[ud];
+      // The predictor of the outlet face (setOutletVelocities) responds to the cell pressure
+      // with A / a_P of the interior face; the correction uses the same coefficient.
+      double dn = 0.0;
+      for (long g : {inwardLow, inwardHigh}) {
+        if (g < 0 || g >= static_cast<long>(L.size)) continue;
+        if (ftype[ud][static_cast<std::size_t>(g)] == Unknown)
+          dn = std::max(dn, A[ud] / aP[ud][static_cast<std::size_t>(g)]);
+      }
+      if (dn == 0.0) dn = h[ud] / (2.0 * nu);  // no interior neighbour: viscous estimate A/a
+      dco[ud][f] = 2.0 * epsF[ud][f] * dn;
+    }
+  }
+  ps.singular = !hasOutlet;
+  double cont = 0.0, fluxSum = 0.0;
+#pragma omp parallel for collapse(2) schedule(static) reduction(+ : cont, fluxSum) if (detail::parallelWorth(Lc.size))
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const long q = ps.idx(i, j, k);
+        const auto uq = static_cast<std::size_t>(q);
+        const auto c = static_cast<std::size_t>(Lc.idx(i, j, k));
+        ps.cx[uq] = ps.cy[uq] = ps.cz[uq] = 0.0;
+        if (solid[c]) {
+          ps.diag[uq] = 0.0;
+          ps.b[uq] = 0.0;
+          continue;
+        }
+        double diag = 0.0, div = 0.0;
+        for (int d = 0; d < ndim; ++d) {
+          const auto ud = static_cast<std::size_t>(d);
+          const Layout& L = Lf[ud];
+          const auto fm = static_cast<std::size_t>(L.idx(i, j, k));
+          const auto fp = static_cast<std::size_t>(L.idx(i, j, k) + L.s[ud]);
+          const double cm = epsF[ud][fm] * A[ud] * dco[ud][fm] / rho;
+          const double cpv = epsF[ud][fp] * A[ud] * dco[ud][fp] / rho;
+          diag += cm + cpv;
+          div += F[ud][fp] - F[ud][fm];
+          fluxSum += 0.5 * (std::abs(F[ud][fp]) + std::abs(F[ud][fm]));
+          if (ftype[ud][fp] == Unknown) {
+            if (d == 0)
+              ps.cx[uq] = cpv;
+            else if (d == 1)
+              ps.cy[uq] = cpv;
+            else
+              ps.cz[uq] = cpv;
+          }
+        }
+        if (dt > 0.0) div += V * (eps[c] - epsOld[c]) / dt;
+        ps.diag[uq] = diag > 0.0 ? diag : 0.0;
+        ps.b[uq] = diag > 0.0 ? -div : 0.0;
+        cont += std::abs(div);
+      }
+  contNorm = fluxSum;
+  return cont;
+}
+
+void FlowSolver::Impl::correct(double alphaP) {
+  const auto& n = grid.counts;
+  for (int d = 0; d < ndim; ++d) {
+    const auto ud = static_cast<std::size_t>(d);
+    const Layout& L = Lf[ud];
+    const long sps = ps.s[ud];
+#pragma omp parallel for collapse(2) schedule(static) if (detail::parallelWorth(Lc.size))
+    for (int k = 0; k < L.n[2]; ++k)
+      for (int j = 0; j < L.n[1]; ++j)
+        for (int i = 0; i < L.n[0]; ++i) {
+          const auto f = static_cast<std::size_t>(L.idx(i, j, k));
+          const std::uint8_t t = ftype[ud][f];
+          if (t != Unknown && t != OutletP) continue;
+          const long qp = ps.idx(i, j, k);  // cell on the + side (may be a ghost: pc = 0)
+          const long qm = qp - sps;
+          const std::array<int, 3> c{i, j, k};
+          const double pp = c[ud] < n[ud] ? pc[static_cast<std::size_t>(qp)] : 0.0;
+          const double pm = c[ud] > 0 ? pc[static_cast<std::size_t>(qm)] : 0.0;
+          u[ud][f] += dco[ud][f] * (pm - pp) / rho;
+        }
+  }
+#pragma omp parallel for collapse(2) schedule(static) if (detail::parallelWorth(Lc.size))
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const auto c = static_cast<std::size_t>(Lc.idx(i, j, k));
+        if (!solid[c]) p[c] += alphaP * pc[static_cast<std::size_t>(ps.idx(i, j, k))];
+      }
+  if (!hasOutlet) {
+    // Pressure level: zero mean over fluid cells.
+    double s = 0.0, m = 0.0;
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          const auto c = static_cast<std::size_t>(Lc.idx(i, j, k));
+          if (!solid[c]) {
+            s += p[c];
+            m += 1.0;
+          }
+        }
+    const double mean = m > 0 ? s / m : 0.0;
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          const auto c = static_cast<std::size_t>(Lc.idx(i, j, k));
+          if (!solid[c]) p[c] -= mean;
+        }
+  }
+  fillCellGhosts(p);
+}
+
+void FlowSolver::Impl::distributeSource() {
+  const auto& n = grid.counts;
+  for (int d = 0; d < 3; ++d)
+    std::fill(src[static_cast<std::size_t>(d)].begin(), src[static_cast<std::size_t>(d)].end(),
+              0.0);
+  applied.setZero();
+  dropped.setZero();
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const Vec3& N = cellSource[gidx(i, j, k)];
+        const auto c = static_cast<std::size_t>(Lc.idx(i, j, k));
+        for (int d = 0; d < 3; ++d) {
+          const auto ud = static_cast<std::size_t>(d);
+          if (N[d] == 0.0) continue;
+          if (d >= ndim || solid[c]) {
+            dropped[d] += N[d];
+            continue;
+          }
+          const Layout& L = Lf[ud];
+          const auto fm = static_cast<std::size_t>(L.idx(i, j, k));
+          const auto fp = static_cast<std::size_t>(L.idx(i, j, k) + L.s[ud]);
+          const bool um = ftype[ud][fm] == Unknown, up = ftype[ud][fp] == Unknown;
+          if (um && up) {
+            src[ud][fm] += 0.5 * N[d];
+            src[ud][fp] += 0.5 * N[d];
+          } else if (um) {
+            src[ud][fm] += N[d];
+          } else if (up) {
+            src[ud][fp] += N[d];
+          } else {
+            dropped[d] += N[d];
+            continue;
+          }
+          applied[d] += N[d];
+        }
+      }
+  // The applied total as summed over the faces (what the momentum equations see).
+  applied.setZero();
+  for (int d = 0; d < ndim; ++d) {
+    const auto ud = static_cast<std::size_t>(d);
+    applied[d] = deterministicSum(src[ud].size(), [&](std::size_t f) { return src[ud][f]; });
+  }
+  if (dropped.norm() > 0.0)
+    log.warning(
+        std::string(fmt() << "momentum source: " << dropped.transpose()
+                          << " N could not be applied (solid cells, inactive z in 2D, or cells "
+                             "without a solvable face)"));
+}
+
+[[noreturn]] void FlowSolver::Impl::numericalFailure(const std::string& field, int i, int j, int k,
+                                                     const std::string& what) const {
+  throw numericalError(fmt() << "CFD numerical failure: " << what << " in field '" << field
+                             << "' at cell (" << i << ", " << j << ", " << k
+                             << ") at t = " << simTime << " s");
+}
+
+void FlowSolver::Impl::checkFinite(const char* what) const {
+  static const char* names[3] = {"velocity-x", "velocity-y", "velocity-z"};
+  for (int d = 0; d < ndim; ++d) {
+    const auto ud = static_cast<std::size_t>(d);
+    const Layout& L = Lf[ud];
+    for (int k = 0; k < L.n[2]; ++k)
+      for (int j = 0; j < L.n[1]; ++j)
+        for (int i = 0; i < L.n[0]; ++i) {
+          const double v = u[ud][static_cast<std::size_t>(L.idx(i, j, k))];
+          if (!std::isfinite(v)) {
+            std::array<int, 3> c{i, j, k};
+            c[ud] = std::min(c[ud], grid.counts[ud] - 1);
+            numericalFailure(names[d], c[0], c[1], c[2],
+                             fmt() << "non-finite value (" << v << ") " << what);
+          }
+        }
+  }
+  const auto& n = grid.counts;
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i)
+        if (!std::isfinite(p[static_cast<std::size_t>(Lc.idx(i, j, k))]))
+          numericalFailure("pressure", i, j, k, std::string("non-finite value ") + what);
+}
+
+FlowSolver::Impl::IterStats FlowSolver::Impl::iterate(double alphaU, double alphaP, double dt) {
+  IterStats st;
+  updateTurbulence();
+  updateResistance();
+  fillGhosts();
+  double momMax = 0.0;
+  // Velocity scale of the residual normalisation: the largest face velocity, inlet or wall speed.
+  double uref = std::abs(Uin);
+  for (const auto& bc : set.boundary) uref = std::max(uref, bc.wallVelocity.norm());
+  for (int d = 0; d < ndim; ++d)
+    for (double v : u[static_cast<std::size_t>(d)]) uref = std::max(uref, std::abs(v));
+  uref = std::max(uref, 1e-30);
+  for (int d = 0; d < ndim; ++d) assemble(d, dt, uref);
+  for (int d = 0; d < ndim; ++d) {
+    double r = 0, nrm = 0;
+    relaxAndResidual(d, alphaU, r, nrm);
+    momMax = std::max(momMax, nrm > 1e-300 ? r / (nrm * uref) : (r > 0 ? 1.0 : 0.0));
+    for (int s = 0; s < set.momentumSweeps; ++s) {
+      sweep(d, 0);
+      sweep(d, 1);
+      sweep(d, 1);
+      sweep(d, 0);
+    }
+  }
+  setOutletVelocities();
+  fluxes();
+  double contNorm = 0.0;
+  const double cont = buildPressure(dt, contNorm);
+  std::fill(pc.begin(), pc.end(), 0.0);
+  const auto ls = psolver->solve(ps, pc, set.pressureRelTol, set.pressureMaxIter);
+  st.pIters = ls.iterations;
+  correct(alphaP);
+  fluxes();
+  st.mom = momMax;
+  st.cont = contNorm > 1e-300 ? cont / contNorm : (cont > 0 ? 1.0 : 0.0);
+  if (!std::isfinite(st.mom) || !std::isfinite(st.cont)) checkFinite("(residual not finite)");
+  return st;
+}
+
+double FlowSolver::Impl::maxDivergence() const {
+  const auto& n = grid.counts;
+  double m = 0.0;
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const auto c = static_cast<std::size_t>(Lc.idx(i, j, k));
+        if (solid[c]) continue;
+        double div = 0.0;
+        for (int d = 0; d < ndim; ++d) {
+          const auto ud = static_cast<std::size_t>(d);
+          const Layout& L = Lf[ud];
+          const auto fm = static_cast<std::size_t>(L.idx(i, j, k));
+          const auto fp = static_cast<std::size_t>(L.idx(i, j, k) + L.s[ud]);
+          div += F[ud][fp] - F[ud][fm];
+        }
+        if (lastDt > 0.0) div += V * (eps[c] - epsOld[c]) / lastDt;
+        m = std::max(m, std::abs(div) / V);
+      }
+  return m;
+}
+
+double FlowSolver::Impl::interpFace(int d, const Vec3& x) const {
+  const auto ud = static_cast<std::size_t>(d);
+  if (d >= ndim) return 0.0;
+  const Layout& L = Lf[ud];
+  std::array<int, 3> i0{};
+  std::array<double, 3> w{};
+  for (int e = 0; e < 3; ++e) {
+    const auto ue = static_cast<std::size_t>(e);
+    double s = (x[e] - grid.origin[e]) / h[ue] - (e == d ? 0.0 : 0.5);
+    const int nmax = L.n[ue] - 1;
+    if (e >= ndim || nmax == 0) {
+      i0[ue] = 0;
+      w[ue] = 0.0;
+      continue;
+    }
+    s = std::clamp(s, 0.0, static_cast<double>(nmax));
+    i0[ue] = std::min(static_cast<int>(s), nmax - 1);
+    w[ue] = s - i0[ue];
+  }
+  double v = 0.0;
+  for (int c = 0; c < 8; ++c) {
+    const int a = c & 1, bb = (c >> 1) & 1, cc = (c >> 2) & 1;
+    const double wt = (a ? w[0] : 1 - w[0]) * (bb ? w[1] : 1 - w[1]) * (cc ? w[2] : 1 - w[2]);
+    if (wt == 0.0) continue;
+    v += wt * u[ud][static_cast<std::size_t>(L.idx(i0[0] + a, i0[1] + bb, i0[2] + cc))];
+  }
+  return v;
+}
+
+double FlowSolver::Impl::interpCell(const std::vector<double>& a, const Vec3& x) const {
+  std::array<int, 3> i0{};
+  std::array<double, 3> w{};
+  for (int e = 0; e < 3; ++e) {
+    const auto ue = static_cast<std::size_t>(e);
+    const int nmax = grid.counts[ue] - 1;
+    double s = (x[e] - grid.origin[e]) / h[ue] - 0.5;
+    if (nmax == 0) {
+      i0[ue] = 0;
+      w[ue] = 0.0;
+      continue;
+    }
+    s = std::clamp(s, 0.0, static_cast<double>(nmax));
+    i0[ue] = std::min(static_cast<int>(s), nmax - 1);
+    w[ue] = s - i0[ue];
+  }
+  double v = 0.0;
+  for (int c = 0; c < 8; ++c) {
+    const int ia = c & 1, ib = (c >> 1) & 1, ic = (c >> 2) & 1;
+    const double wt = (ia ? w[0] : 1 - w[0]) * (ib ? w[1] : 1 - w[1]) * (ic ? w[2] : 1 - w[2]);
+    if (wt == 0.0) continue;
+    v += wt * a[static_cast<std::size_t>(Lc.idx(i0[0] + ia, i0[1] + ib, i0[2] + ic))];
+  }
+  return v;
+}
+
+// ------------------------------------------------------------------------------- facade
+
+FlowSolver::FlowSolver(const CfdSettings& s, const GridSpec& g)
+    : impl_(std::make_unique<Impl>(s, g)) {}
+FlowSolver::~FlowSolver() = default;
+
+double FlowSolver::stableTimeStep() const {
+  const Impl& m = *impl_;
+  const auto& n = m.grid.counts;
+  double rate = 0.0;
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        double r = 0.0;
+        for (int d = 0; d < m.ndim; ++d) {
+          const auto ud = static_cast<std::size_t>(d);
+          const long f = m.Lf[ud].idx(i, j, k);
+          const double a =
+              std::max(std::abs(m.u[ud][static_cast<std::size_t>(f)]),
+                       std::abs(m.u[ud][static_cast<std::size_t>(f + m.Lf[ud].s[ud])]));
+          r += a / m.h[ud];
+        }
+        rate = std::max(rate, r);
+      }
+  double inletRate = 0.0;
+  for (int d = 0; d < m.ndim; ++d) inletRate += std::abs(m.Uin) / m.h[static_cast<std::size_t>(d)];
+  rate = std::max(rate, inletRate);
+  double dt = m.set.maxTimeStep;
+  if (rate > 0.0) dt = std::min(dt, m.set.courant / rate);
+  double nuMax = m.nu;
+  for (double v : m.nuEff) nuMax = std::max(nuMax, v);
+  double invh2 = 0.0;
+  for (int d = 0; d < m.ndim; ++d)
+    invh2 += 1.0 / (m.h[static_cast<std::size_t>(d)] * m.h[static_cast<std::size_t>(d)]);
+  dt = std::min(dt, m.set.viscousNumber / (nuMax * invh2));
+  return dt;
+}
+
+void FlowSolver::setInletVelocity(double U) {
+  if (!std::isfinite(U))
+    throw numericalError(fmt() << "setInletVelocity: U = " << U << " m/s is not finite");
+  impl_->Uin = U;
+  impl_->applyBoundaryValues();
+  impl_->fluxes();
+}
+double FlowSolver::inletVelocity() const { return impl_->Uin; }
+
+void FlowSolver::setPorosity(const std::vector<double>& e, const std::vector<Vec3>& vs) {
+  Impl& m = *impl_;
+  const auto& n = m.grid.counts;
+  if (e.size() != m.grid.cellCount() || (!vs.empty() && vs.size() != m.grid.cellCount()))
+    throw numericalError(fmt() << "setPorosity: got " << e.size() << " porosities and " << vs.size()
+                               << " solid velocities, expected " << m.grid.cellCount()
+                               << " (one per cell)");
+  long low = 0, high = 0;
+  double lowest = 1.0;
+  std::array<int, 3> lowestAt{0, 0, 0};
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const std::size_t g = m.gidx(i, j, k);
+        const auto c = static_cast<std::size_t>(m.Lc.idx(i, j, k));
+        double v = e[g];
+        if (!std::isfinite(v))
+          m.numericalFailure("porosity", i, j, k, fmt() << "setPorosity got " << v);
+        if (m.solid[c]) continue;
+        if (v < m.set.minPorosity) {
+          if (v < lowest) {
+            lowest = v;
+            lowestAt = {i, j, k};
+          }
+          v = m.set.minPorosity;
+          ++low;
+        } else if (v > 1.0) {
+          v = 1.0;
+          ++high;
+        }
+        m.epsTarget[c] = v;
+        m.solidVel[c] = vs.empty() ? Vec3::Zero() : vs[g];
+      }
+  if (low > 0) {
+    m.clamped += low;
+    m.log.warning(std::string(fmt() << "setPorosity: " << low << " cell(s) below porosity.min = "
+                                    << m.set.minPorosity << " clamped (lowest " << lowest
+                                    << " at cell (" << lowestAt[0] << ", " << lowestAt[1] << ", "
+                                    << lowestAt[2] << "), t = " << m.simTime << " s)"));
+  }
+  if (high > 0)
+    m.log.warning(std::string(fmt() << "setPorosity: " << high << " cell(s) above 1 clamped to 1"));
+}
+
+void FlowSolver::setGrainDiameter(const std::vector<double>& d) {
+  Impl& m = *impl_;
+  const auto& n = m.grid.counts;
+  if (d.size() != m.grid.cellCount())
+    throw numericalError(fmt() << "setGrainDiameter: got " << d.size() << " values, expected "
+                               << m.grid.cellCount());
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const double v = d[m.gidx(i, j, k)];
+        if (!(v >= 0.0) || !std::isfinite(v))
+          m.numericalFailure("grainDiameter", i, j, k,
+                             fmt() << "value " << v << " m, expected >= 0");
+        m.grainD[static_cast<std::size_t>(m.Lc.idx(i, j, k))] = v;
+      }
+}
+
+void FlowSolver::setParticleMomentumSource(const std::vector<Vec3>& s) {
+  Impl& m = *impl_;
+  if (s.size() != m.grid.cellCount())
+    throw numericalError(fmt() << "setParticleMomentumSource: got " << s.size()
+                               << " values, expected " << m.grid.cellCount());
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (!s[i].allFinite())
+      throw numericalError(fmt() << "setParticleMomentumSource: non-finite force at cell index "
+                                 << i << " at t = " << m.simTime << " s");
+  m.cellSource = s;
+  m.distributeSource();
+}
+
+Vec3 FlowSolver::appliedMomentumSource() const { return impl_->applied; }
+Vec3 FlowSolver::droppedMomentumSource() const { return impl_->dropped; }
+
+StepReport FlowSolver::advance(double dt) {
+  Impl& m = *impl_;
+  if (!(dt > 0.0) || !std::isfinite(dt))
+    throw numericalError(fmt() << "advance: dt = " << dt << " s, expected > 0");
+  m.lastDt = dt;
+  m.uOld = m.u;
+  m.epsOld = m.eps;
+  m.epsFOld = m.epsF;
+  // Porosity relaxation: eps <- eps + clamp((target - eps)(1 - exp(-dt/tau)), +-maxRate dt).
+  const double tau = m.set.porosityRelaxationTime;
+  const double a = tau > 0.0 ? -std::expm1(-dt / tau) : 1.0;
+  const double lim = m.set.maxPorosityRate * dt;
+  for (std::size_t c = 0; c < m.Lc.size; ++c) {
+    if (m.solid[c]) continue;
+    const double de = std::clamp(a * (m.epsTarget[c] - m.eps[c]), -lim, lim);
+    m.eps[c] = m.eps[c] + de;
+  }
+  m.fillCellGhosts(m.eps);
+  m.facePorosity();
+  m.applyBoundaryValues();
+  m.fluxes();
+  StepReport rep;
+  rep.dt = dt;
+  double first = -1.0;
+  for (int it = 1; it <= m.set.transientMaxOuter; ++it) {
+    const auto st = m.iterate(m.set.transientVelocityRelaxation,
+                              m.set.simplec ? 1.0 : m.set.pressureRelaxation, dt);
+    rep.outerIterations = it;
+    rep.pressureIterations += st.pIters;
+    rep.momentumResidual = st.mom;
+    rep.continuityResidual = st.cont;
+    const double r = std::max(st.mom, st.cont);
+    if (Logger::level() == LogLevel::Debug)
+      m.log.debug(std::string(fmt()
+                              << "t = " << m.simTime + dt << " outer " << it << ": momentum "
+                              << st.mom << " continuity " << st.cont << " p-iters " << st.pIters));
+    if (first < 0) first = std::max(r, 1e-300);
+    if (r > m.set.divergenceLimit * std::max(first, 1.0)) {
+      m.checkFinite("(outer iterations diverging)");
+      throw numericalError(fmt() << "CFD outer iterations diverge at t = " << m.simTime + dt
+                                 << " s: residual " << r << " (first " << first << ")");
+    }
+    if (r < m.set.transientTolerance) {
+      rep.converged = true;
+      break;
+    }
+  }
+  m.checkFinite("after time step");
+  m.simTime += dt;
+  rep.time = m.simTime;
+  m.lastMaxDiv = m.maxDivergence();
+  auto s = sampleProbes();
+  m.history.insert(m.history.end(), s.begin(), s.end());
+  return rep;
+}
+
+SteadyReport FlowSolver::solveSteady(int maxIter, double tol) {
+  Impl& m = *impl_;
+  const auto t0 = std::chrono::steady_clock::now();
+  m.lastDt = 0.0;
+  m.eps = m.epsTarget;
+  m.fillCellGhosts(m.eps);
+  m.epsOld = m.eps;
+  m.facePorosity();
+  m.epsFOld = m.epsF;
+  m.applyBoundaryValues();
+  m.fluxes();
+  SteadyReport rep;
+  double best = 1e300;
+  const double alphaP = m.set.simplec ? m.set.pressureRelaxation : m.set.pressureRelaxation;
+  for (int it = 1; it <= maxIter; ++it) {
+    const auto st = m.iterate(m.set.velocityRelaxation, alphaP, 0.0);
+    rep.iterations = it;
+    rep.pressureIterations += st.pIters;
+    rep.momentumResidual = st.mom;
+    rep.continuityResidual = st.cont;
+    const double r = std::max(st.mom, st.cont);
+    if (Logger::level() == LogLevel::Debug && (it % 50 == 0 || it < 10))
+      m.log.debug(std::string(fmt() << "SIMPLE " << it << ": momentum " << st.mom << " continuity "
+                                    << st.cont << " p-iters " << st.pIters));
+    if (!std::isfinite(r)) m.checkFinite("(SIMPLE residual not finite)");
+    best = std::min(best, r);
+    if (it > 10 && r > m.set.divergenceLimit * std::max(best, 1e-12) && r > 1.0) {
+      m.checkFinite("(SIMPLE diverging)");
+      throw numericalError(fmt() << "SIMPLE diverges at iteration " << it << " (t = " << m.simTime
+                                 << " s): residual " << r << ", best " << best);
+    }
+    if (r < tol) {
+      rep.converged = true;
+      break;
+    }
+  }
+  m.checkFinite("after steady solve");
+  m.lastMaxDiv = m.maxDivergence();
+  rep.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  auto s = sampleProbes();
+  m.history.insert(m.history.end(), s.begin(), s.end());
+  return rep;
+}
+
+double FlowSolver::time() const { return impl_->simTime; }
+void FlowSolver::setTime(double t) { impl_->simTime = t; }
+
+std::vector<Vec3> FlowSolver::velocity() const {
+  const Impl& m = *impl_;
+  const auto& n = m.grid.counts;
+  std::vector<Vec3> out(m.grid.cellCount(), Vec3::Zero());
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        if (m.solid[static_cast<std::size_t>(m.Lc.idx(i, j, k))]) continue;
+        Vec3 v(0, 0, 0);
+        for (int d = 0; d < m.ndim; ++d) {
+          const auto ud = static_cast<std::size_t>(d);
+          const long f = m.Lf[ud].idx(i, j, k);
+          v[d] = 0.5 * (m.u[ud][static_cast<std::size_t>(f)] +
+                        m.u[ud][static_cast<std::size_t>(f + m.Lf[ud].s[ud])]);
+        }
+        out[m.gidx(i, j, k)] = v;
+      }
+  return out;
+}
+
+std::vector<double> FlowSolver::pressure() const {
+  const Impl& m = *impl_;
+  const auto& n = m.grid.counts;
+  std::vector<double> out(m.grid.cellCount(), 0.0);
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const auto c = static_cast<std::size_t>(m.Lc.idx(i, j, k));
+        out[m.gidx(i, j, k)] = m.solid[c] ? 0.0 : m.p[c];
+      }
+  return out;
+}
+
+std::vector<double> FlowSolver::porosity() const {
+  const Impl& m = *impl_;
+  const auto& n = m.grid.counts;
+  std::vector<double> out(m.grid.cellCount(), 0.0);
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const auto c = static_cast<std::size_t>(m.Lc.idx(i, j, k));
+        out[m.gidx(i, j, k)] = m.solid[c] ? 0.0 : m.eps[c];
+      }
+  return out;
+}
+
+std::vector<Vec3> FlowSolver::pressureGradient() const {
+  const Impl& m = *impl_;
+  const auto& n = m.grid.counts;
+  std::vector<Vec3> out(m.grid.cellCount(), Vec3::Zero());
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const auto c = static_cast<std::size_t>(m.Lc.idx(i, j, k));
+        if (m.solid[c]) continue;
+        Vec3 g(0, 0, 0);
+        for (int d = 0; d < m.ndim; ++d) {
+          const auto ud = static_cast<std::size_t>(d);
+          const Layout& L = m.Lf[ud];
+          const auto fm = static_cast<std::size_t>(L.idx(i, j, k));
+          const auto fp = static_cast<std::size_t>(L.idx(i, j, k) + L.s[ud]);
+          const long sc = m.Lc.s[ud];
+          double sum = 0.0;
+          int cnt = 0;
+          auto faceGrad = [&](std::size_t f, bool plus) {
+            const std::uint8_t t = m.ftype[ud][f];
+            if (t == Unknown) {
+              const auto o = static_cast<std::size_t>(static_cast<long>(c) + (plus ? sc : -sc));
+              sum += plus ? (m.p[o] - m.p[c]) / m.h[ud] : (m.p[c] - m.p[o]) / m.h[ud];
+              ++cnt;
+            } else if (t == OutletP) {
+              const double pb = m.set.boundary[2 * ud + (plus ? 1 : 0)].pressure;
+              sum += plus ? (pb - m.p[c]) / (0.5 * m.h[ud]) : (m.p[c] - pb) / (0.5 * m.h[ud]);
+              ++cnt;
+            }
+          };
+          faceGrad(fm, false);
+          faceGrad(fp, true);
+          g[d] = cnt > 0 ? sum / cnt : 0.0;
+        }
+        out[m.gidx(i, j, k)] = g;
+      }
+  return out;
+}
+
+std::vector<double> FlowSolver::turbulentKineticEnergy() const {
+  const Impl& m = *impl_;
+  const auto& n = m.grid.counts;
+  std::vector<double> out(m.grid.cellCount(), 0.0);
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i)
+        out[m.gidx(i, j, k)] = m.kTurb[static_cast<std::size_t>(m.Lc.idx(i, j, k))];
+  return out;
+}
+
+std::vector<double> FlowSolver::velocityFluctuation() const {
+  auto k = turbulentKineticEnergy();
+  for (auto& v : k) v = std::sqrt(2.0 * std::max(v, 0.0) / 3.0);
+  return k;
+}
+
+std::vector<std::uint8_t> FlowSolver::solidMask() const {
+  const Impl& m = *impl_;
+  const auto& n = m.grid.counts;
+  std::vector<std::uint8_t> out(m.grid.cellCount(), 0);
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i)
+        out[m.gidx(i, j, k)] = m.solid[static_cast<std::size_t>(m.Lc.idx(i, j, k))];
+  return out;
+}
+
+Vec3 FlowSolver::velocityAt(const Vec3& x) const {
+  return Vec3(impl_->interpFace(0, x), impl_->interpFace(1, x), impl_->interpFace(2, x));
+}
+double FlowSolver::pressureAt(const Vec3& x) const { return impl_->interpCell(impl_->p, x); }
+
+double FlowSolver::faceVelocity(int d, int i, int j, int k) const {
+  const auto ud = static_cast<std::size_t>(d);
+  return impl_->u[ud][static_cast<std::size_t>(impl_->Lf[ud].idx(i, j, k))];
+}
+
+std::vector<ProbeSample> FlowSolver::sampleProbes() const {
+  std::vector<ProbeSample> out;
+  for (const auto& pr : impl_->set.probes)
+    out.push_back(
+        {pr.name, pr.position, impl_->simTime, velocityAt(pr.position), pressureAt(pr.position)});
+  return out;
+}
+const std::vector<ProbeSample>& FlowSolver::probeHistory() const { return impl_->history; }
+
+double FlowSolver::maxDivergence() const { return impl_->maxDivergence(); }
+long FlowSolver::clampedPorosityCount() const { return impl_->clamped; }
+const Logger& FlowSolver::logger() const { return impl_->log; }
+const CfdSettings& FlowSolver::settings() const { return impl_->set; }
+const GridSpec& FlowSolver::grid() const { return impl_->grid; }
+
+// ------------------------------------------------------------------------------- checkpoint
+namespace {
+template <class T>
+void put(std::ostream& o, const T& v) {
+  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+template <class T>
+void get(std::istream& in, T& v) {
+  in.read(reinterpret_cast<char*>(&v), sizeof(T));
+}
+void putVec(std::ostream& o, const std::vector<double>& v) {
+  put(o, static_cast<std::uint64_t>(v.size()));
+  o.write(reinterpret_cast<const char*>(v.data()),
+          static_cast<std::streamsize>(v.size() * sizeof(double)));
+}
+void getVec(std::istream& in, std::vector<double>& v, const char* what) {
+  std::uint64_t n = 0;
+  get(in, n);
+  if (!in || n != v.size())
+    throw ioError(fmt() << "CFD checkpoint: field '" << what << "' has " << n
+                        << " values, expected " << v.size());
+  in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(double)));
+}
+}  // namespace
+
+void FlowSolver::save(std::ostream& o) const {
+  const Impl& m = *impl_;
+  o.write(kMagic, sizeof(kMagic));
+  put(o, kSaveVersion);
+  for (int d = 0; d < 3; ++d)
+    put(o, static_cast<std::int32_t>(m.grid.counts[static_cast<std::size_t>(d)]));
+  for (int d = 0; d < 3; ++d) put(o, m.grid.spacing[d]);
+  put(o, m.simTime);
+  put(o, m.lastDt);
+  put(o, m.Uin);
+  put(o, static_cast<std::int64_t>(m.clamped));
+  for (int d = 0; d < 3; ++d) {
+    const auto ud = static_cast<std::size_t>(d);
+    putVec(o, m.u[ud]);
+    putVec(o, m.uOld[ud]);
+    putVec(o, m.src[ud]);
+  }
+  putVec(o, m.p);
+  putVec(o, m.eps);
+  putVec(o, m.epsOld);
+  putVec(o, m.epsTarget);
+  putVec(o, m.grainD);
+  std::vector<double> sv(3 * m.solidVel.size()), cs(3 * m.cellSource.size());
+  for (std::size_t i = 0; i < m.solidVel.size(); ++i)
+    for (int d = 0; d < 3; ++d) sv[3 * i + static_cast<std::size_t>(d)] = m.solidVel[i][d];
+  for (std::size_t i = 0; i < m.cellSource.size(); ++i)
+    for (int d = 0; d < 3; ++d) cs[3 * i + static_cast<std::size_t>(d)] = m.cellSource[i][d];
+  putVec(o, sv);
+  putVec(o, cs);
+  if (!o) throw ioError("CFD checkpoint: write failed");
+}
+
+void FlowSolver::restore(std::istream& in) {
+  Impl& m = *impl_;
+  char magic[8] = {};
+  in.read(magic, sizeof(magic));
+  if (!in || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0)
+    throw ioError("CFD checkpoint: not an ArmorFlow CFD state (bad magic)");
+  std::uint32_t ver = 0;
+  get(in, ver);
+  if (ver != kSaveVersion)
+    throw ioError(fmt() << "CFD checkpoint: version " << ver << ", this build reads version "
+                        << kSaveVersion);
+  for (int d = 0; d < 3; ++d) {
+    std::int32_t c = 0;
+    get(in, c);
+    if (c != m.grid.counts[static_cast<std::size_t>(d)])
+      throw ioError(fmt() << "CFD checkpoint: grid counts[" << d << "] = " << c << ", solver has "
+                          << m.grid.counts[static_cast<std::size_t>(d)]);
+  }
+  for (int d = 0; d < 3; ++d) {
+    double s = 0;
+    get(in, s);
+    if (std::abs(s - m.grid.spacing[d]) > 1e-12 * m.grid.spacing[d])
+      throw ioError(fmt() << "CFD checkpoint: spacing[" << d << "] = " << s << " m, solver has "
+                          << m.grid.spacing[d] << " m");
+  }
+  get(in, m.simTime);
+  get(in, m.lastDt);
+  get(in, m.Uin);
+  std::int64_t cl = 0;
+  get(in, cl);
+  m.clamped = cl;
+  for (int d = 0; d < 3; ++d) {
+    const auto ud = static_cast<std::size_t>(d);
+    getVec(in, m.u[ud], "velocity");
+    getVec(in, m.uOld[ud], "velocity (old)");
+    getVec(in, m.src[ud], "momentum source");
+  }
+  getVec(in, m.p, "pressure");
+  getVec(in, m.eps, "porosity");
+  getVec(in, m.epsOld, "porosity (old)");
+  getVec(in, m.epsTarget, "porosity (target)");
+  getVec(in, m.grainD, "grain diameter");
+  std::vector<double> sv(3 * m.solidVel.size()), cs(3 * m.cellSource.size());
+  getVec(in, sv, "solid velocity");
+  getVec(in, cs, "cell momentum source");
+  if (!in) throw ioError("CFD checkpoint: truncated");
+  for (std::size_t i = 0; i < m.solidVel.size(); ++i)
+    for (int d = 0; d < 3; ++d) m.solidVel[i][d] = sv[3 * i + static_cast<std::size_t>(d)];
+  for (std::size_t i = 0; i < m.cellSource.size(); ++i)
+    for (int d = 0; d < 3; ++d) m.cellSource[i][d] = cs[3 * i + static_cast<std::size_t>(d)];
+  m.distributeSource();
+  m.facePorosity();
+  m.fluxes();
+}
+
+}  // namespace armorflow::cfd
