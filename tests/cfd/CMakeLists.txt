@@ -11,3 +11,5 @@ armorflow_add_test(NAME test_cfd_solvers SOURCES test_solvers.cpp LIBS armorflow
                    LABELS unit)
 armorflow_add_test(NAME test_cfd_facade SOURCES test_facade.cpp LIBS armorflow::cfd
                    LABELS unit)
+armorflow_add_test(NAME test_cfd_turbulence SOURCES test_turbulence.cpp LIBS armorflow::cfd
+                   LABELS physics)
