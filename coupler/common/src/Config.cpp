@@ -235,12 +235,35 @@ std::string KeySpec::expected() const {
 }
 
 // ---------------------------------------------------------------- Schema
-Schema::Schema() : keys_(new std::vector<KeySpec>) {}
-Schema::~Schema() { delete keys_; }
-Schema::Schema(const Schema& o) : keys_(new std::vector<KeySpec>(*o.keys_)) {}
+Schema::Schema()
+    : keys_(new std::vector<KeySpec>), removed_(new std::vector<std::pair<std::string, std::string>>) {}
+Schema::~Schema() {
+  delete keys_;
+  delete removed_;
+}
+Schema::Schema(const Schema& o)
+    : keys_(new std::vector<KeySpec>(*o.keys_)),
+      removed_(new std::vector<std::pair<std::string, std::string>>(*o.removed_)) {}
 Schema& Schema::operator=(const Schema& o) {
-  if (this != &o) *keys_ = *o.keys_;
+  if (this != &o) {
+    *keys_ = *o.keys_;
+    *removed_ = *o.removed_;
+  }
   return *this;
+}
+Schema& Schema::remove(const std::string& key, const std::string& why) {
+  const auto before = keys_->size();
+  keys_->erase(std::remove_if(keys_->begin(), keys_->end(),
+                              [&](const KeySpec& k) { return k.key == key; }),
+               keys_->end());
+  if (keys_->size() == before) throw std::logic_error("config key to remove is not declared: " + key);
+  removed_->emplace_back(key, why);
+  return *this;
+}
+const std::string* Schema::removedReason(const std::string& key) const {
+  for (const auto& [k, why] : *removed_)
+    if (key == k || key.rfind(k + ".", 0) == 0) return &why;
+  return nullptr;
 }
 const std::vector<KeySpec>& Schema::keys() const { return *keys_; }
 const KeySpec* Schema::find(const std::string& key) const {
@@ -427,6 +450,11 @@ void validateMap(const YAML::Node& node, const Schema& schema, const std::string
                                 "' must be a section (a map of keys), got '" +
                                 scalarText(it->second) + "'"});
         }
+        continue;
+      }
+      if (const std::string* why = schema.removedReason(p)) {
+        issues.push_back({whereOf(prefix + p), prefix + p, scalarText(it->second),
+                          whereOf(prefix + p) + ": key '" + prefix + p + "' is not accepted here: " + *why});
         continue;
       }
       // Suggest the closest declared key at this level.

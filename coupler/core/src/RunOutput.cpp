@@ -118,9 +118,9 @@ void writeArray(hid_t group, const NamedArray& a, const std::vector<hsize_t>& di
 }
 
 std::string dimsText(const std::vector<std::uint64_t>& d) {
-  std::string s;
-  for (std::size_t i = 0; i < d.size(); ++i) s += (i ? " " : "") + std::to_string(d[i]);
-  return s;
+  std::ostringstream s;
+  for (std::size_t i = 0; i < d.size(); ++i) s << (i ? " " : "") << d[i];
+  return s.str();
 }
 
 }  // namespace

@@ -71,8 +71,13 @@ class Schema {
                std::size_t maxCount, const std::string& doc);
   // A free-form map that is passed on unvalidated (e.g. the section of an external solver).
   Schema& opaque(const std::string& key, const std::string& doc);
-  // Adds all keys of another schema under a prefix ("" for none).
+  // Adds all keys of another schema under a prefix ("" for none; the "." is added here:
+  // merge(s, "dem") gives "dem.<key>"; read them back with Config(doc, schema, "dem.")).
   Schema& merge(const Schema& other, const std::string& prefix = "");
+  // Removes a key; the document may then not contain it. `why` replaces the "unknown key" text
+  // (e.g. "set it once at the top level: 'gravity'").
+  Schema& remove(const std::string& key, const std::string& why);
+  const std::string* removedReason(const std::string& key) const;
 
   const std::vector<KeySpec>& keys() const;
   const KeySpec* find(const std::string& key) const;
@@ -82,6 +87,7 @@ class Schema {
 
  private:
   std::vector<KeySpec>* keys_;
+  std::vector<std::pair<std::string, std::string>>* removed_;
 };
 
 struct KeySpec {

@@ -8,27 +8,6 @@
 
 namespace armorflow {
 
-enum class LogLevel { Debug = 0, Info = 1, Warning = 2, Error = 3 };
-
-class Logger {
- public:
-  explicit Logger(std::string name) : name_(std::move(name)) {}
-  void debug(std::string_view msg) const { write(LogLevel::Debug, msg); }
-  void info(std::string_view msg) const { write(LogLevel::Info, msg); }
-  void warning(std::string_view msg) const;
-  void error(std::string_view msg) const { write(LogLevel::Error, msg); }
-  long warningCount() const { return warnings_.load(); }
-  const std::string& name() const { return name_; }
-
-  static void setLevel(LogLevel level);
-  static LogLevel level();
-
- private:
-  void write(LogLevel level, std::string_view msg) const;
-  std::string name_;
-  mutable std::atomic<long> warnings_{0};
-};
-
 // Builds a message with stream syntax: fmt() << "x = " << x.
 class fmt {
  public:
@@ -43,5 +22,32 @@ class fmt {
  private:
   std::ostringstream s_;
 };
+
+enum class LogLevel { Debug = 0, Info = 1, Warning = 2, Error = 3 };
+
+class Logger {
+ public:
+  explicit Logger(std::string name) : name_(std::move(name)) {}
+  void debug(std::string_view msg) const { write(LogLevel::Debug, msg); }
+  void info(std::string_view msg) const { write(LogLevel::Info, msg); }
+  void warning(std::string_view msg) const;
+  void error(std::string_view msg) const { write(LogLevel::Error, msg); }
+  void debug(const fmt& m) const { debug(std::string_view(m.str())); }
+  void info(const fmt& m) const { info(std::string_view(m.str())); }
+  void warning(const fmt& m) const { warning(std::string_view(m.str())); }
+  void error(const fmt& m) const { error(std::string_view(m.str())); }
+  long warningCount() const { return warnings_.load(); }
+  const std::string& name() const { return name_; }
+
+  static void setLevel(LogLevel level);
+  static LogLevel level();
+
+ private:
+  void write(LogLevel level, std::string_view msg) const;
+  std::string name_;
+  mutable std::atomic<long> warnings_{0};
+};
+
+
 
 }  // namespace armorflow

@@ -1,0 +1,37 @@
+#pragma once
+// The CFD service: the protocol's CFD role around armorflow::cfd::FlowSolver (docs/protocol.md).
+// Receives the DEM's porosity and particle states, computes the fluid force on every particle
+// (armorflow::fluid), feeds the equal and opposite momentum source to the flow, advances, and
+// returns the forces and the probe samples; at the start of the one-way stage it returns the
+// developed flow field.
+#include <memory>
+
+#include "armorflow/cfd/FlowSolver.hpp"
+#include "armorflow/fluid/ParticleForceModel.hpp"
+#include "armorflow/wire/ServiceLoop.hpp"
+
+namespace armorflow::cfd_service {
+
+class CfdService : public wire::SolverHandler {
+ public:
+  wire::HelloReply hello(const wire::Hello& h) override;
+  wire::SetupReply setup(const wire::RunSetup& s) override;
+  void timeStep(const wire::TimeStep& t) override;
+  wire::AdvanceReply advance(const wire::Advance& a, const wire::Header& h) override;
+  wire::OutputReply output(const wire::OutputRequest& r) override;
+  wire::CheckpointReply checkpoint(const wire::CheckpointRequest& r) override;
+  void restart(const wire::RestartRequest& r) override;
+
+ private:
+  fluid::FlowField flowField() const;
+  wire::ForceData couple(const wire::ParticleData& p, double dt);
+  void step(double target, wire::AdvanceReply& r);
+  wire::ProbeData probes() const;
+
+  wire::RunSetup setup_;
+  std::unique_ptr<cfd::FlowSolver> solver_;
+  std::unique_ptr<fluid::ParticleForceModel> forces_;
+  double interval_ = 0;
+};
+
+}  // namespace armorflow::cfd_service
