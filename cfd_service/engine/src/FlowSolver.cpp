@@ -811,10 +811,13 @@ void FlowSolver::Impl::relaxAndResidual(int d, double alpha, double& res, double
   auto& bb = b[ud];
   const auto& NB = nb[ud];
   const auto& ft = ftype[ud];
-  double r = 0.0, nrm = 0.0;
-#pragma omp parallel for collapse(2) schedule(static) reduction(+ : r, nrm) if (detail::parallelWorth(Lc.size))
+  // Row partial sums added in order afterwards: deterministic for reproducible restarts.
+  const auto rows = static_cast<std::size_t>(L.n[1]) * static_cast<std::size_t>(L.n[2]);
+  std::vector<double> rowR(rows, 0.0), rowN(rows, 0.0);
+#pragma omp parallel for collapse(2) schedule(static) if (detail::parallelWorth(Lc.size))
   for (int k = 0; k < L.n[2]; ++k)
-    for (int j = 0; j < L.n[1]; ++j)
+    for (int j = 0; j < L.n[1]; ++j) {
+      double r = 0.0, nrm = 0.0;
       for (int i = 0; i < L.n[0]; ++i) {
         const auto f = static_cast<std::size_t>(L.idx(i, j, k));
         if (ft[f] != Unknown) continue;
@@ -830,8 +833,17 @@ void FlowSolver::Impl::relaxAndResidual(int d, double alpha, double& res, double
         bb[f] += (apr - ap[f]) * uu[f];
         ap[f] = apr;
       }
-  res = r;
-  norm = nrm;
+      const auto row = static_cast<std::size_t>(j) +
+                       static_cast<std::size_t>(L.n[1]) * static_cast<std::size_t>(k);
+      rowR[row] = r;
+      rowN[row] = nrm;
+    }
+  res = 0.0;
+  norm = 0.0;
+  for (std::size_t q = 0; q < rows; ++q) {
+    res += rowR[q];
+    norm += rowN[q];
+  }
 }
 
 void FlowSolver::Impl::sweep(int d, int colour) {
@@ -961,10 +973,14 @@ double FlowSolver::Impl::buildPressure(double dt, double& contNorm) {
     }
   }
   ps.singular = !hasOutlet;
-  double cont = 0.0, fluxSum = 0.0;
-#pragma omp parallel for collapse(2) schedule(static) reduction(+ : cont, fluxSum) if (detail::parallelWorth(Lc.size))
+  const auto rows = static_cast<std::size_t>(n[1]) * static_cast<std::size_t>(n[2]);
+  std::vector<double> rowC(rows, 0.0), rowF(rows, 0.0);
+#pragma omp parallel for collapse(2) schedule(static) if (detail::parallelWorth(Lc.size))
   for (int k = 0; k < n[2]; ++k)
-    for (int j = 0; j < n[1]; ++j)
+    for (int j = 0; j < n[1]; ++j) {
+      double cont = 0.0, fluxSum = 0.0;
+      const auto row = static_cast<std::size_t>(j) +
+                       static_cast<std::size_t>(n[1]) * static_cast<std::size_t>(k);
       for (int i = 0; i < n[0]; ++i) {
         const long q = ps.idx(i, j, k);
         const auto uq = static_cast<std::size_t>(q);
@@ -1000,7 +1016,15 @@ double FlowSolver::Impl::buildPressure(double dt, double& contNorm) {
         ps.b[uq] = diag > 0.0 ? -div : 0.0;
         cont += std::abs(div);
       }
-  contNorm = fluxSum;
+      rowC[row] = cont;
+      rowF[row] = fluxSum;
+    }
+  double cont = 0.0;
+  contNorm = 0.0;
+  for (std::size_t q = 0; q < rows; ++q) {
+    cont += rowC[q];
+    contNorm += rowF[q];
+  }
   return cont;
 }
 

@@ -25,7 +25,7 @@ double PoissonSystem::residual(const std::vector<double>& x, std::vector<double>
   const long sy = s[1], sz = s[2];
   const bool three = is3D();
   double sum = 0.0;
-#pragma omp parallel for collapse(2) schedule(static) reduction(+ : sum) if (detail::parallelWorth(size))
+#pragma omp parallel for collapse(2) schedule(static) if (detail::parallelWorth(size))
   for (int k = 0; k < n[2]; ++k)
     for (int j = 0; j < n[1]; ++j) {
       const long base = idx(0, j, k);
@@ -39,9 +39,10 @@ double PoissonSystem::residual(const std::vector<double>& x, std::vector<double>
                    cy[p] * x[p + sy] + cy[p - sy] * x[p - sy];
         if (three) a += cz[p] * x[p + sz] + cz[p - sz] * x[p - sz];
         r[p] = a;
-        sum += a * a;
       }
     }
+  // Deterministic (thread-order independent) sum: reproducible restarts.
+  sum = detail::deterministicSum(size, [&](std::size_t i) { return r[i] * r[i]; });
   return std::sqrt(sum);
 }
 
