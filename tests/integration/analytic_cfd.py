@@ -302,6 +302,8 @@ class Service:
 
     def tick(self):
         """Called between pieces of work: sends a Heartbeat every heartbeat_interval."""
+        if _stop:
+            raise Fail(EXIT_INTERRUPTED, "stopped by signal (SIGINT/SIGTERM) while computing")
         now = time.monotonic()
         if self.busy_since is not None and now - self.last_beat >= self.heartbeat_interval:
             busy = now - self.busy_since
