@@ -138,7 +138,7 @@ TEST(MomentumSource, TotalEqualsGivenSumAndBalancesPressure) {
   }
   f3.setParticleMomentumSource(N);
   const Vec3 tot = f3.appliedMomentumSource() + f3.droppedMomentumSource();
-  for (int d = 0; d < 3; ++d) EXPECT_NEAR(tot[d], sum[d], 1e-12 * N.size());
+  for (int d = 0; d < 3; ++d) EXPECT_NEAR(tot[d], sum[d], 1e-12 * static_cast<double>(N.size()));
   // Only blocked cells lose their force.
   Vec3 inSolid(0, 0, 0);
   const auto mask = f3.solidMask();
