@@ -121,10 +121,11 @@ TEST(SolverSwap, AnalyticCfdDrivesTheDem) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   const fs::path runDir = dir / "run";
-  const std::string cmd =
-      "'" + (bin / "armorflow").string() + "' run '" + cfg.string() + "' --out '" +
-      runDir.string() + "' --set services.cfd.program=\"/usr/bin/python3 " + cfd.string() +
-      "\" > '" + (dir / "stdout").string() + "' 2> '" + (dir / "stderr").string() + "'";
+  std::ostringstream cmdStream;  // (an ostringstream avoids a GCC 12 -Wrestrict false positive)
+  cmdStream << "'" << (bin / "armorflow").string() << "' run '" << cfg.string() << "' --out '"
+            << runDir.string() << "' --set services.cfd.program=\"/usr/bin/python3 " << cfd.string()
+            << "\" > '" << (dir / "stdout").string() << "' 2> '" << (dir / "stderr").string() << "'";
+  const std::string cmd = cmdStream.str();
   const int rc = run(cmd);
   const std::string err = readAll(dir / "stderr");
   ASSERT_EQ(rc, 0) << cmd << "\n" << err << "\n" << readAll(runDir / "logs/cfd_service.log");

@@ -1,4 +1,4 @@
-// cfd_service: the DEM solver as a protocol service. Usage: cfd_service --listen ENDPOINT
+// cfd_service: the CFD solver as a protocol service. Usage: cfd_service --listen ENDPOINT
 #include <CLI/CLI.hpp>
 
 #include <atomic>

@@ -447,7 +447,7 @@ RunSummary Group::run() {
     }
   }
   sum.wallSeconds = since(wallStart_);
-  const double exch = (dem_ ? dem_->exchangeSeconds() : 0) + (cfd_ ? cfd_->exchangeSeconds() : 0);
+  const double exch = (dem_ ? dem_->codecSeconds() : 0) + (cfd_ ? cfd_->codecSeconds() : 0);
   // Exchange = time in the coupled steps not spent computing in either solver (encode, transfer,
   // decode on both sides, latency), measured from the coupler's side.
   sum.exchangeSeconds = std::max(0.0, demSeconds_ + cfdSeconds_ - demCompute_ - cfdCompute_);

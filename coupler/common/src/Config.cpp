@@ -379,6 +379,8 @@ Schema& Schema::merge(const Schema& other, const std::string& prefix) {
       if (mine.key == copy.key) throw std::logic_error("config key declared twice: " + copy.key);
     keys_->push_back(copy);
   }
+  for (const auto& [k, why] : *other.removed_)
+    removed_->emplace_back(prefix.empty() ? k : prefix + "." + k, why);
   return *this;
 }
 

@@ -111,6 +111,11 @@ config::Schema runSchema(const std::string& cfdSolver) {
   return s;
 }
 
+namespace {
+RunSettings readValidated(const config::Document& doc, const config::Schema& schema,
+                          const std::string& cfdSolver);
+}
+
 RunSettings readRunSettings(const config::Document& doc) {
   // The CFD solver choice decides how the 'cfd' section is validated.
   std::string cfdSolver = "armorflow";
@@ -118,8 +123,19 @@ RunSettings readRunSettings(const config::Document& doc) {
   if (cfdSolver != "armorflow" && cfdSolver != "external") cfdSolver = "armorflow";  // reported below
   const config::Schema schema = runSchema(cfdSolver);
   config::validateOrThrow(doc, schema);
-  const config::Config c(doc, schema);
+  // Checks across keys come after the schema; their errors name the file too.
+  try {
+    return readValidated(doc, schema, cfdSolver);
+  } catch (const Error& e) {
+    if (e.code() != ExitCode::Config) throw;
+    throw configError("configuration '" + doc.file() + "' refused:\n  " + e.what());
+  }
+}
 
+namespace {
+RunSettings readValidated(const config::Document& doc, const config::Schema& schema,
+                          const std::string& cfdSolver) {
+  const config::Config c(doc, schema);
   RunSettings r;
   r.file = doc.file();
   r.name = c.string("run.name");
@@ -221,5 +237,6 @@ RunSettings readRunSettings(const config::Document& doc) {
   r.forceYaml = sectionYaml("coupling.forces");
   return r;
 }
+}  // namespace
 
 }  // namespace armorflow::coupling

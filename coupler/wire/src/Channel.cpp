@@ -1,6 +1,7 @@
 #include "armorflow/wire/Channel.hpp"
 
 #include <atomic>
+#include <cerrno>
 #include <cstring>
 
 #include "armorflow/common/Error.hpp"
@@ -17,6 +18,8 @@ Channel::Channel(zmq::context_t& ctx, const std::string& endpoint, Mode mode, Ch
   socket_.set(zmq::sockopt::linger, opt_.lingerMs);
   socket_.set(zmq::sockopt::maxmsgsize, opt_.maxMessageBytes);
   socket_.set(zmq::sockopt::sndhwm, 16);
+  // A send never blocks for long: with no connected peer (it vanished) it fails after 2 s.
+  socket_.set(zmq::sockopt::sndtimeo, 2000);
   socket_.set(zmq::sockopt::rcvhwm, 16);
   // Monitor first, so no connection event is missed.
   const std::string mon = "inproc://armorflow-monitor-" + std::to_string(g_monitorId++);
@@ -49,8 +52,7 @@ void Channel::pollMonitor() {
     zmq::message_t addr;
     (void)monitor_.recv(addr, zmq::recv_flags::dontwait);
     if (event == ZMQ_EVENT_CONNECTED || event == ZMQ_EVENT_ACCEPTED) {
-      connected_ = true;
-      lost_ = false;
+      connected_ = true;  // a reconnect after a loss does not undo the loss
     } else if (event == ZMQ_EVENT_DISCONNECTED && connected_) {
       lost_ = true;
     }
@@ -67,6 +69,7 @@ bool Channel::everConnected() {
 }
 
 void Channel::send(Message m) {
+  const auto t0 = std::chrono::steady_clock::now();
   m.header.protocolVersion = m.header.protocolVersion == 0 ? kProtocolVersion : m.header.protocolVersion;
   m.header.sender = opt_.self;
   m.header.sequence = ++seqOut_;
@@ -76,15 +79,22 @@ void Channel::send(Message m) {
     if (!socket_.send(frames[i], flags))
       throw peerError("cannot send to " + opt_.peerName + " at " + endpoint_);
   }
+  codecSeconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 std::optional<Message> Channel::receive(std::chrono::milliseconds timeout) {
   zmq::pollitem_t item{socket_.handle(), 0, ZMQ_POLLIN, 0};
-  zmq::poll(&item, 1, timeout);
+  try {
+    zmq::poll(&item, 1, timeout);
+  } catch (const zmq::error_t& e) {
+    if (e.num() == EINTR) return std::nullopt;  // a signal: the caller checks its stop flag
+    throw;
+  }
   if (!(item.revents & ZMQ_POLLIN)) {
     pollMonitor();
     return std::nullopt;
   }
+  const auto t0 = std::chrono::steady_clock::now();
   std::vector<zmq::message_t> frames;
   while (true) {
     zmq::message_t f;
@@ -107,6 +117,7 @@ std::optional<Message> Channel::receive(std::chrono::milliseconds timeout) {
                     std::to_string(lastIn_ + 1) + ", received " +
                     std::to_string(m.header.sequence) + " (" + kindName(m.body) + ")");
   lastIn_ = m.header.sequence;
+  codecSeconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return m;
 }
 

@@ -25,15 +25,18 @@ PeerLink::PeerLink(zmq::context_t& ctx, PeerOptions opt)
       waitingSince_(lastHeard_) {}
 
 void PeerLink::send(Body body, std::uint64_t step, double time) {
-  const auto t0 = std::chrono::steady_clock::now();
   Message m;
   m.header.step = step;
   m.header.time = time;
   m.body = std::move(body);
+  const bool isPing = std::holds_alternative<Heartbeat>(m.body);
   channel_.send(std::move(m));
-  waitingSince_ = std::chrono::steady_clock::now();
-  lastHeard_ = std::max(lastHeard_, waitingSince_ - std::chrono::milliseconds(0));
-  exchangeSeconds_ += secondsSince(t0);
+  lastSent_ = std::chrono::steady_clock::now();
+  if (!isPing) {
+    waitingSince_ = lastSent_;
+    if (!awaiting_) lastHeard_ = lastSent_;  // the silence clock starts with the request
+    awaiting_ = true;
+  }
 }
 
 void PeerLink::checkAlive() {
@@ -48,6 +51,10 @@ void PeerLink::checkAlive() {
                                     " dropped the connection (it crashed, or sent a frame larger "
                                     "than the limit of " +
                                     std::to_string(opt_.maxMessageBytes) + " bytes)");
+  if (!awaiting_) {
+    if (secondsSince(lastSent_) > 2.0) send(Heartbeat{0.0}, lastHeader_.step, lastHeader_.time);
+    return;
+  }
   const double silent = secondsSince(lastHeard_);
   const auto limit = gotFirst_ ? opt_.heartbeatTimeout : opt_.connectTimeout;
   if (silent * 1000.0 > static_cast<double>(limit.count()))
@@ -58,13 +65,12 @@ void PeerLink::checkAlive() {
 }
 
 std::optional<Message> PeerLink::poll(std::chrono::milliseconds timeout) {
-  const auto t0 = std::chrono::steady_clock::now();
   auto m = channel_.receive(timeout);
   if (m) {
     lastHeard_ = std::chrono::steady_clock::now();
     if (std::holds_alternative<Heartbeat>(m->body)) return std::nullopt;
     gotFirst_ = true;
-    exchangeSeconds_ += secondsSince(t0);  // only receive work counts, not the waiting
+    awaiting_ = false;
     if (auto* e = std::get_if<ErrorMsg>(&m->body)) {
       const auto code = e->code >= 1 && e->code <= 8 ? static_cast<ExitCode>(e->code) : ExitCode::Peer;
       throw Error(code, opt_.name + " reported an error: " + e->text);

@@ -135,7 +135,8 @@ AdvanceReply DemService::advance(const Advance& a, const Header&) {
   bool sendState = true;
   switch (a.stage) {
     case Stage::PreFlow:  // held: the particles do not move while the flow develops
-      model_->setExternalLoads({});
+      loads_.clear();
+      model_->setExternalLoads(loads_);
       model_->setTime(a.targetTime);
       sendState = a.newStage;
       break;
@@ -169,7 +170,8 @@ AdvanceReply DemService::advance(const Advance& a, const Header&) {
       break;
     }
     case Stage::Settle: {
-      model_->setExternalLoads({});  // the flow is stopped: no fluid forces
+      loads_.clear();  // the flow is stopped: no fluid forces
+      model_->setExternalLoads(loads_);
       const long n = substepsTo(a.targetTime);
       model_->advance(n);
       model_->setTime(a.targetTime);

@@ -43,6 +43,8 @@ class Channel {
   // Reset the expected incoming sequence (a new coupler connected to a waiting service).
   void resetSequence() { lastIn_ = 0; }
   const std::string& endpoint() const { return endpoint_; }
+  // Wall time spent encoding+sending and receiving+decoding (not waiting), s.
+  double codecSeconds() const { return codecSeconds_; }
   const std::string& peerName() const { return ctx_.peer; }
   zmq::socket_t& socket() { return socket_; }
 
@@ -55,6 +57,7 @@ class Channel {
   DecodeContext ctx_;
   std::uint64_t seqOut_ = 0, lastIn_ = 0;
   bool connected_ = false, lost_ = false;
+  double codecSeconds_ = 0;
 };
 
 

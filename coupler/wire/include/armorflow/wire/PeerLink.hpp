@@ -51,16 +51,19 @@ class PeerLink {
   }
   // Polls for incoming messages without blocking; returns a reply when one is complete.
   std::optional<Message> poll(std::chrono::milliseconds timeout);
-  // Called while waiting on another peer: keep this one's heartbeat bookkeeping and liveness.
+  // Liveness check: process, connection, stop flag; the heartbeat timeout applies only while a
+  // reply is outstanding (an idle service sends nothing). An idle peer is pinged with a
+  // Heartbeat every few seconds so that it knows the coupler is alive.
   void checkAlive();
+  bool awaitingReply() const { return awaiting_; }
   const Header& lastHeader() const { return lastHeader_; }
   const std::string& name() const { return opt_.name; }
   const PeerOptions& options() const { return opt_; }
   Channel& channel() { return channel_; }
   void setGrid(const GridSpec& g) { channel_.setGrid(g); }
   bool waitingForFirstReply() const { return !gotFirst_; }
-  // Bytes and seconds spent in send/receive (for the exchange-cost figure).
-  double exchangeSeconds() const { return exchangeSeconds_; }
+  // Seconds spent encoding, sending, receiving and decoding on the coupler's side.
+  double codecSeconds() const { return channel_.codecSeconds(); }
 
  private:
   Message awaitAny(const char* expected);
@@ -70,7 +73,8 @@ class PeerLink {
   std::chrono::steady_clock::time_point lastHeard_, waitingSince_;
   Header lastHeader_;
   bool gotFirst_ = false;
-  double exchangeSeconds_ = 0;
+  bool awaiting_ = false;
+  std::chrono::steady_clock::time_point lastSent_;
 };
 
 // Waits until every listed peer has delivered one reply (in any order); returns them in order.

@@ -1,0 +1,15 @@
+# Integration tests: the real executables as processes on loopback.
+add_executable(fake_service fake_service.cpp)
+target_link_libraries(fake_service PRIVATE cppzmq armorflow::proto)
+set_target_properties(fake_service PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+set(_it_deps armorflow dem_service cfd_service fake_service)
+armorflow_add_test(NAME test_integration_stages SOURCES test_stages.cpp LABELS integration TIMEOUT 600)
+armorflow_add_test(NAME test_integration_faults SOURCES test_faults.cpp LABELS integration TIMEOUT 600)
+armorflow_add_test(NAME test_integration_configs SOURCES test_configs.cpp LABELS integration TIMEOUT 300)
+armorflow_add_test(NAME test_integration_network SOURCES test_network.cpp LABELS integration TIMEOUT 600)
+foreach(t test_integration_stages test_integration_faults test_integration_configs test_integration_network)
+  add_dependencies(${t} ${_it_deps})
+endforeach()
+armorflow_add_test(NAME test_integration_swap SOURCES test_swap.cpp LABELS integration TIMEOUT 300)
+add_dependencies(test_integration_swap armorflow dem_service)
