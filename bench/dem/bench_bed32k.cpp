@@ -9,6 +9,7 @@
 // but β = 0.4·√2 for sphere–wall (m_eff = m): the wall set uses that so the two runs match.
 //
 //   bench_bed32k [--clumps] [--threads "1 2"] [--settle 40000] [--timed 5000] [--reps 3]
+//                [--state FILE]   (reuse the settled state in FILE if it exists, else write it)
 // Prints "RESULT <case> threads=T seconds=S pstep_per_s=P ..." per timed run.
 #include <omp.h>
 
@@ -16,6 +17,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -59,6 +61,7 @@ int main(int argc, char** argv) {
   std::vector<int> threads{1, 2};
   long settle = 40000, timed = 5000;
   int reps = 3;
+  std::string stateFile;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -80,10 +83,12 @@ int main(int argc, char** argv) {
       timed = std::stol(next());
     } else if (a == "--reps") {
       reps = std::stoi(next());
+    } else if (a == "--state") {
+      stateFile = next();
     } else {
       std::fprintf(stderr,
                    "usage: bench_bed32k [--clumps] [--threads \"1 2\"] [--settle N] [--timed N] "
-                   "[--reps N]\n");
+                   "[--reps N] [--state FILE]\n");
       return 1;
     }
   }
@@ -96,18 +101,28 @@ int main(int argc, char** argv) {
   const std::size_t nBalls = model.balls().size();
   std::printf("# %s: %zu bodies, %zu balls, dt %.3g s (critical with safety 0.2: %.3g s)\n", name,
               model.bodyCount(), nBalls, model.timeStep(), model.criticalTimeStep());
-  const auto t0 = std::chrono::steady_clock::now();
-  model.advance(settle);
-  const auto t1 = std::chrono::steady_clock::now();
-  const auto& rep = model.scene().lastContacts();
-  std::printf(
-      "# settle %ld steps on %d threads: %.2f s, %ld list builds, %.3f contacts/ball "
-      "(ball-ball, both sides counted)\n",
-      settle, maxThreads, seconds(t0, t1), model.scene().neighbors().buildCount(),
-      2.0 * static_cast<double>(rep.contacts) / static_cast<double>(nBalls));
-  std::stringstream state;
-  model.save(state);
-  const std::string settled = state.str();
+  std::string settled;
+  if (std::ifstream cached(stateFile, std::ios::binary); !stateFile.empty() && cached) {
+    std::stringstream buffer;
+    buffer << cached.rdbuf();
+    settled = buffer.str();
+    std::printf("# settled state read from %s\n", stateFile.c_str());
+  } else {
+    const auto t0 = std::chrono::steady_clock::now();
+    model.advance(settle);
+    const auto t1 = std::chrono::steady_clock::now();
+    const auto& rep = model.scene().lastContacts();
+    std::printf(
+        "# settle %ld steps on %d threads: %.2f s, %ld list builds, %.3f contacts/ball "
+        "(ball-ball, both sides counted)\n",
+        settle, maxThreads, seconds(t0, t1), model.scene().neighbors().buildCount(),
+        2.0 * static_cast<double>(rep.contacts) / static_cast<double>(nBalls));
+    std::stringstream state;
+    model.save(state);
+    settled = state.str();
+    if (!stateFile.empty()) std::ofstream(stateFile, std::ios::binary) << settled;
+  }
+  std::fflush(stdout);
 
   // Phase 2: timed, from the same settled state for every thread count and repeat.
   for (int t : threads) {

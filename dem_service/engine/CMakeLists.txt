@@ -20,6 +20,8 @@ target_include_directories(armorflow_dem PUBLIC include)
 target_link_libraries(armorflow_dem
   PUBLIC armorflow::common Eigen3::Eigen OpenMP::OpenMP_CXX
   PRIVATE armorflow::warnings)
+# sqrt without the errno branch in the contact loop; results are unchanged (no fast-math).
+target_compile_options(armorflow_dem PRIVATE -fno-math-errno)
 
 # The porosity methods and the revetment builder (a colleague's files) append their sources and,
 # for the builder, define ARMORFLOW_DEM_HAS_REVETMENT. Absent file: the engine builds without them.

@@ -98,14 +98,17 @@ OverlapReport LinearContactModel::compute(BallArrays& balls, const WallSet& wall
   const std::uint32_t* __restrict pj = list.pairJ.data();
   Vec3* __restrict shear = list.pairShear.data();
   Vec3* __restrict roll = list.pairRoll.data();
-  Vec3* __restrict fJ = list.pairForceJ.data();
-  Vec3* __restrict tJ = list.pairTorqueJ.data();
+  std::uint8_t* __restrict touching = list.pairTouching.data();
   const std::uint32_t* __restrict wbegin = list.wallBegin.data();
   const std::uint32_t* __restrict wid = list.wallId.data();
   Vec3* __restrict wshear = list.wallShear.data();
   Vec3* __restrict wroll = list.wallRoll.data();
-  const std::uint32_t* __restrict rbegin = list.reverseBegin.data();
-  const std::uint32_t* __restrict rpair = list.reversePair.data();
+  const std::uint32_t* __restrict blockEnd = list.blockEnd.data();
+  const std::size_t* __restrict blockOffset = list.blockOffset.data();
+  Vec3* __restrict bufF = list.blockForce.data();
+  Vec3* __restrict bufT = list.blockTorque.data();
+  const std::size_t nBlocks = list.blockEnd.size();
+  constexpr std::size_t kRows = VerletList::kBlockRows;
 
   const int nt = std::max(1, threads);
   std::vector<OverlapReport> reports(static_cast<std::size_t>(nt));
@@ -113,77 +116,90 @@ OverlapReport LinearContactModel::compute(BallArrays& balls, const WallSet& wall
   {
     OverlapReport local;
 #pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      const Vec3 xi = x[i];
-      const double ri = rad[i];
-      const Vec3 vi = v[i];
-      const Vec3 wi = w[i];
-      const double mi = mass[i];
-      Vec3 fi = Vec3::Zero();
-      Vec3 ti = Vec3::Zero();
-      for (std::uint32_t p = begin[i]; p < begin[i + 1]; ++p) {
-        const std::uint32_t j = pj[p];
-        const Vec3 d = xi - x[j];
-        const double rj = rad[j];
-        const double rsum = ri + rj;
-        const double dist2 = d.squaredNorm();
-        if (dist2 >= rsum * rsum) {  // apart: the history of a separated pair is zero
-          shear[p].setZero();
-          if constexpr (kRolling) roll[p].setZero();
-          fJ[p].setZero();
-          tJ[p].setZero();
-          continue;
+    for (std::size_t blk = 0; blk < nBlocks; ++blk) {
+      const std::size_t i0 = blk * kRows, i1 = std::min(n, i0 + kRows);
+      // Partner shares of this block's rows; index j − i0.
+      Vec3* __restrict jF = bufF + blockOffset[blk] - i0;
+      Vec3* __restrict jT = bufT + blockOffset[blk] - i0;
+      std::fill(bufF + blockOffset[blk], bufF + blockOffset[blk + 1], Vec3::Zero());
+      std::fill(bufT + blockOffset[blk], bufT + blockOffset[blk + 1], Vec3::Zero());
+      for (std::size_t i = i0; i < i1; ++i) {
+        const Vec3 xi = x[i];
+        const double ri = rad[i];
+        const Vec3 vi = v[i];
+        const Vec3 wi = w[i];
+        const double mi = mass[i];
+        Vec3 fi = Vec3::Zero();
+        Vec3 ti = Vec3::Zero();
+        for (std::uint32_t p = begin[i]; p < begin[i + 1]; ++p) {
+          const std::uint32_t j = pj[p];
+          const Vec3 d = xi - x[j];
+          const double rj = rad[j];
+          const double rsum = ri + rj;
+          const double dist2 = d.squaredNorm();
+          if (dist2 >= rsum * rsum) {  // apart: the history of a separated pair is zero
+            if (touching[p]) {
+              shear[p].setZero();
+              roll[p].setZero();
+              touching[p] = 0;
+            }
+            continue;
+          }
+          touching[p] = 1;
+          const double dist = std::sqrt(dist2);
+          const Vec3 nrm = d / dist;
+          const double overlap = rsum - dist;
+          const double ai = ri - 0.5 * overlap;  // centre → contact point distances
+          const double aj = rj - 0.5 * overlap;
+          const Vec3 vrel = vi - v[j] - (ai * wi + aj * w[j]).cross(nrm);
+          const double mj = mass[j];
+          const PairResult r =
+              pairForce<kTension, kRolling>(cs, nrm, overlap, vrel, wi - w[j], mi * mj / (mi + mj),
+                                            ri * rj / rsum, dt, shear[p], roll[p]);
+          fi += r.force;
+          ti -= ai * r.nCrossShear;
+          jF[j] -= r.force;
+          jT[j] -= aj * r.nCrossShear;
+          if constexpr (kRolling) {
+            ti += r.moment;
+            jT[j] -= r.moment;
+          }
+          ++local.contacts;
+          noteOverlap(local, overlap / std::min(ri, rj), static_cast<std::uint32_t>(i), j, false);
         }
-        const double dist = std::sqrt(dist2);
-        const Vec3 nrm = d / dist;
-        const double overlap = rsum - dist;
-        const double ai = ri - 0.5 * overlap;  // centre → contact point distances
-        const double aj = rj - 0.5 * overlap;
-        const Vec3 vrel = vi - v[j] - (ai * wi + aj * w[j]).cross(nrm);
-        const double mj = mass[j];
-        const PairResult r =
-            pairForce<kTension, kRolling>(cs, nrm, overlap, vrel, wi - w[j], mi * mj / (mi + mj),
-                                          ri * rj / rsum, dt, shear[p], roll[p]);
-        fi += r.force;
-        ti -= ai * r.nCrossShear;
-        fJ[p] = -r.force;
-        tJ[p] = -aj * r.nCrossShear;
-        if constexpr (kRolling) {
-          ti += r.moment;
-          tJ[p] -= r.moment;
+        for (std::uint32_t k = wbegin[i]; k < wbegin[i + 1]; ++k) {
+          const WallProximity prox = walls.proximity(wid[k], xi);
+          if (prox.distance >= ri) {
+            wshear[k].setZero();
+            if constexpr (kRolling) wroll[k].setZero();
+            continue;
+          }
+          const double overlap = ri - prox.distance;
+          const double ai = ri - 0.5 * overlap;
+          const Vec3 vrel = vi - ai * wi.cross(prox.normal);
+          const PairResult r = pairForce<kTension, kRolling>(cw, prox.normal, overlap, vrel, wi, mi,
+                                                             ri, dt, wshear[k], wroll[k]);
+          fi += r.force;
+          ti -= ai * r.nCrossShear;
+          if constexpr (kRolling) ti += r.moment;
+          ++local.wallContacts;
+          noteOverlap(local, overlap / ri, static_cast<std::uint32_t>(i), wid[k], true);
         }
-        ++local.contacts;
-        noteOverlap(local, overlap / std::min(ri, rj), static_cast<std::uint32_t>(i), j, false);
+        force[i] = fi;
+        torque[i] = ti;
       }
-      for (std::uint32_t k = wbegin[i]; k < wbegin[i + 1]; ++k) {
-        const WallProximity prox = walls.proximity(wid[k], xi);
-        if (prox.distance >= ri) {
-          wshear[k].setZero();
-          if constexpr (kRolling) wroll[k].setZero();
-          continue;
-        }
-        const double overlap = ri - prox.distance;
-        const double ai = ri - 0.5 * overlap;
-        const Vec3 vrel = vi - ai * wi.cross(prox.normal);
-        const PairResult r = pairForce<kTension, kRolling>(cw, prox.normal, overlap, vrel, wi, mi,
-                                                           ri, dt, wshear[k], wroll[k]);
-        fi += r.force;
-        ti -= ai * r.nCrossShear;
-        if constexpr (kRolling) ti += r.moment;
-        ++local.wallContacts;
-        noteOverlap(local, overlap / ri, static_cast<std::uint32_t>(i), wid[k], true);
-      }
-      force[i] = fi;
-      torque[i] = ti;
     }
-    // Each ball adds its share of the pairs where it is j, in ascending pair order.
+    // Each ball adds the shares left in the buffers that cover it, in block order.
 #pragma omp for schedule(static)
     for (std::size_t j = 0; j < n; ++j) {
       Vec3 f = force[j];
       Vec3 t = torque[j];
-      for (std::uint32_t q = rbegin[j]; q < rbegin[j + 1]; ++q) {
-        f += fJ[rpair[q]];
-        t += tJ[rpair[q]];
+      const std::size_t own = j / kRows;
+      for (std::size_t blk = 0; blk <= own; ++blk) {
+        if (blockEnd[blk] <= j) continue;
+        const std::size_t q = blockOffset[blk] + (j - blk * kRows);
+        f += bufF[q];
+        t += bufT[q];
       }
       force[j] = f;
       torque[j] = t;

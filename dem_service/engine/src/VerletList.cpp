@@ -186,8 +186,7 @@ void VerletList::build(const BallArrays& balls, const WallSet& walls) {
   const std::size_t np = pairJ.size(), nw = wallId.size();
   pairShear.assign(np, Vec3::Zero());
   pairRoll.assign(np, Vec3::Zero());
-  pairForceJ.assign(np, Vec3::Zero());
-  pairTorqueJ.assign(np, Vec3::Zero());
+  pairTouching.assign(np, 0);
   wallShear.assign(nw, Vec3::Zero());
   wallRoll.assign(nw, Vec3::Zero());
 
@@ -205,14 +204,23 @@ void VerletList::build(const BallArrays& balls, const WallSet& walls) {
              wallRoll.data() + wallBegin[i], wallBegin[i + 1] - wallBegin[i]);
   }
 
-  // Reverse list: for each ball j the pairs (i, j), in ascending pair index.
-  reverseBegin.assign(n + 1, 0);
-  for (std::uint32_t j : pairJ) ++reverseBegin[j + 1];
-  for (std::size_t j = 0; j < n; ++j) reverseBegin[j + 1] += reverseBegin[j];
-  reversePair.resize(np);
-  std::vector<std::uint32_t> fill(reverseBegin.begin(), reverseBegin.end() - 1);
+  // Carried history marks the pair as (possibly) touching, so that it is cleared if it is not.
   for (std::size_t p = 0; p < np; ++p)
-    reversePair[fill[pairJ[p]]++] = static_cast<std::uint32_t>(p);
+    pairTouching[p] = (!pairShear[p].isZero(0.0) || !pairRoll[p].isZero(0.0)) ? 1 : 0;
+
+  // Blocks of rows and the range of partners each one writes to.
+  const std::size_t nBlocks = (n + kBlockRows - 1) / kBlockRows;
+  blockEnd.assign(nBlocks, 0);
+  blockOffset.assign(nBlocks + 1, 0);
+  for (std::size_t k = 0; k < nBlocks; ++k) {
+    const std::size_t i0 = k * kBlockRows, i1 = std::min(n, i0 + kBlockRows);
+    std::uint32_t end = static_cast<std::uint32_t>(i1);
+    for (std::size_t p = pairBegin[i0]; p < pairBegin[i1]; ++p) end = std::max(end, pairJ[p] + 1);
+    blockEnd[k] = end;
+    blockOffset[k + 1] = blockOffset[k] + (end - i0);
+  }
+  blockForce.assign(blockOffset[nBlocks], Vec3::Zero());
+  blockTorque.assign(blockOffset[nBlocks], Vec3::Zero());
 
   reference_ = balls.position;
   valid_ = true;
@@ -253,6 +261,7 @@ void VerletList::setHistory(const std::vector<ContactHistory>& entries) {
     const auto k = static_cast<std::size_t>(it - ids.begin());
     (e.wall ? wallShear : pairShear)[k] = e.shear;
     (e.wall ? wallRoll : pairRoll)[k] = e.roll;
+    if (!e.wall) pairTouching[k] = 1;
   }
 }
 

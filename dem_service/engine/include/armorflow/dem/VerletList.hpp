@@ -9,10 +9,12 @@
 // old and new sorted rows), new pairs start from zero. A pair that separates has zero history, so
 // dropping it loses nothing.
 //
-// Deterministic forces with any thread count: the thread that owns row i writes i's force itself
-// and leaves j's share of each pair in pairForceJ / pairTorqueJ; afterwards every ball adds its
-// shares through the reverse list (the pairs where it is j, in ascending pair order). Every sum has
-// a fixed order, so 1 and 2 threads give bit-identical results.
+// Deterministic forces with any thread count: rows are grouped in fixed blocks of kBlockRows
+// consecutive balls (fixed by the ball count, not by the threads). A block's rows write their own
+// force directly and accumulate the partners' (j's) shares in the block's buffer, which covers
+// balls [block start, blockEnd); afterwards every ball adds the buffers that cover it in block
+// order. Every sum has a fixed order, so 1 and 2 threads give bit-identical results, and the
+// buffers are local in memory like the partners' positions.
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -57,13 +59,17 @@ class VerletList {
   // ---- the lists (read by the contact models) ----
   std::vector<std::uint32_t> pairBegin;  // row i: [pairBegin[i], pairBegin[i+1])
   std::vector<std::uint32_t> pairJ;
-  std::vector<Vec3> pairShear;              // history: shear force on i, N
-  std::vector<Vec3> pairRoll;               // history: rolling moment on i, N·m
-  std::vector<Vec3> pairForceJ;             // per step: force on j, N
-  std::vector<Vec3> pairTorqueJ;            // per step: torque on j about its centre, N·m
-  std::vector<std::uint32_t> reverseBegin;  // balls j: [reverseBegin[j], reverseBegin[j+1])
-  std::vector<std::uint32_t> reversePair;   // pair indices where the ball is j, ascending
-  std::vector<std::uint32_t> wallBegin;     // row i of the ball–wall list
+  std::vector<Vec3> pairShear;  // history: shear force on i, N
+  std::vector<Vec3> pairRoll;   // history: rolling moment on i, N·m
+  // 1 if the pair touched at the last force evaluation: a pair that stops touching has its history
+  // cleared once (pairs that stay apart cost no writes).
+  std::vector<std::uint8_t> pairTouching;
+  static constexpr std::size_t kBlockRows = 2048;
+  std::vector<std::uint32_t> blockEnd;   // block k covers balls [k kBlockRows, blockEnd[k])
+  std::vector<std::size_t> blockOffset;  // start of block k's buffer in blockForce/blockTorque
+  std::vector<Vec3> blockForce;          // per step: partners' force shares, N
+  std::vector<Vec3> blockTorque;         // per step: partners' torque shares, N·m
+  std::vector<std::uint32_t> wallBegin;  // row i of the ball–wall list
   std::vector<std::uint32_t> wallId;
   std::vector<Vec3> wallShear;
   std::vector<Vec3> wallRoll;
