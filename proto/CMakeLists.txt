@@ -5,6 +5,6 @@ protobuf_generate(TARGET armorflow_proto LANGUAGE cpp
   PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/armorflow/v1/coupling.proto
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
-target_include_directories(armorflow_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_include_directories(armorflow_proto SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(armorflow_proto PUBLIC protobuf::libprotobuf)
 set_target_properties(armorflow_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -8,6 +8,7 @@
 #include "CfdService.hpp"
 #include "armorflow/common/Endpoint.hpp"
 #include "armorflow/common/Error.hpp"
+#include "armorflow/common/Memory.hpp"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -15,6 +16,7 @@ extern "C" void onSignal(int) { g_stop = true; }
 }  // namespace
 
 int main(int argc, char** argv) {
+  armorflow::keepFreedMemoryForReuse();
   CLI::App app{"ArmorFlow CFD service"};
   armorflow::wire::ServiceOptions opt;
   double idle = 30.0;

@@ -220,7 +220,13 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
   Advance toCfd{stage, target, inlet, newStage, std::nullopt, std::nullopt, std::nullopt};
   Advance toDem{stage, target, inlet, newStage, std::nullopt, std::nullopt, std::nullopt};
   const bool coupled = stage == Stage::TwoWay;
-  if ((coupled || (stage == Stage::PreFlow && newStage)) && demState_) toCfd.particles = demState_;
+  // The DEM's state goes to the CFD by move (no copy of the arrays); the DEM's reply refreshes it.
+  const std::size_t demParticles = demState_ ? demState_->size() : 0;
+  if (coupled || (stage == Stage::PreFlow && newStage)) {
+    if (!demState_) throw Error(ExitCode::Internal, "no DEM state to send to the CFD");
+    toCfd.particles = std::move(*demState_);
+    demState_.reset();
+  }
 
   auto demReply = [&](Message m) {
     auto* r = std::get_if<AdvanceReply>(&m.body);
@@ -241,9 +247,9 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
     checkClock(*cfd_, r->reachedTime, target);
     if (coupled) {
       if (!r->forces) throw peerError("cfd_service sent no particle forces in a two-way step");
-      if (demState_ && r->forces->size() != demState_->size())
+      if (r->forces->size() != demParticles)
         throw peerError(fmt() << "cfd_service sent forces for " << r->forces->size()
-                              << " particles, the DEM has " << demState_->size());
+                              << " particles, the DEM has " << demParticles);
       forces_ = std::move(r->forces);
     }
     cfdCompute_ += r->computeSeconds;
@@ -256,16 +262,20 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
     // Staggered: the CFD advances with the DEM's latest porosity and returns the forces on the
     // particles; then the DEM advances under those forces.
     auto t0 = Clock::now();
-    cfd_->send(toCfd, step_, t_);
+    cfd_->send(std::move(toCfd), step_, t_);
     cfdReply(awaitAll({cfd_.get()}, "AdvanceReply")[0]);
     cfdSeconds_ += since(t0);
-    toDem.forces = forces_;
+    toDem.forces = std::move(*forces_);
+    forces_.reset();
     t0 = Clock::now();
-    dem_->send(toDem, step_, t_);
+    dem_->send(std::move(toDem), step_, t_);
     demReply(awaitAll({dem_.get()}, "AdvanceReply")[0]);
     demSeconds_ += since(t0);
   } else {
-    if (coupled) toDem.forces = forces_;  // parallel: forces of the previous step
+    if (coupled) {  // parallel: forces of the previous step
+      toDem.forces = std::move(*forces_);
+      forces_.reset();
+    }
     if (stage == Stage::OneWay && newStage) {
       // The frozen flow comes from the CFD's reply to the first one-way request.
       const auto t0 = Clock::now();

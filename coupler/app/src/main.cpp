@@ -11,6 +11,7 @@
 
 #include "armorflow/common/Config.hpp"
 #include "armorflow/common/Error.hpp"
+#include "armorflow/common/Memory.hpp"
 #include "armorflow/coupler/Conductor.hpp"
 #include "armorflow/coupling/RunSettings.hpp"
 
@@ -33,6 +34,7 @@ std::string defaultRunDir(const std::string& name) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  armorflow::keepFreedMemoryForReuse();
   using armorflow::ExitCode;
   CLI::App app{"ArmorFlow: coupled DEM-CFD simulation of armor-stone revetments"};
   app.require_subcommand(1);

@@ -1,6 +1,7 @@
 #include "armorflow/wire/Codec.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <functional>
 #include <sstream>
@@ -141,15 +142,15 @@ class Reader {
   Reader(const pb::Envelope& env, std::vector<zmq::message_t>& frames, const DecodeContext& ctx,
          double time)
       : env_(env), frames_(frames), ctx_(ctx), time_(time) {
-    used_.assign(frames.size(), false);
-    used_[0] = true;
+    used_.assign(frames.size(), 0);
+    used_[0] = 1;
     for (int i = 0; i < env.arrays_size(); ++i) {
       const auto& a = env.arrays(i);
       if (a.frame() == 0 || a.frame() >= frames.size())
         fail("array '" + a.name() + "' refers to frame " + std::to_string(a.frame()) +
              " but the message has frames 1.." + std::to_string(frames.size() - 1));
       if (used_[a.frame()]) fail("frame " + std::to_string(a.frame()) + " is used twice");
-      used_[a.frame()] = true;
+      used_[a.frame()] = 1;
     }
     for (std::size_t f = 1; f < frames.size(); ++f)
       if (!used_[f]) fail("frame " + std::to_string(f) + " is not described by any array");
@@ -167,25 +168,41 @@ class Reader {
   }
   bool has(const std::string& name) const { return find(name) != nullptr; }
 
-  // Reads a float64 array with `cols` columns; `rows` is checked when not npos.
+  // Reads a float64 array with `cols` columns; `rows` is checked when not npos. One pass over
+  // the frame: the finite check reads the frame, the copy constructs the vector directly.
   std::vector<double> doubles(const std::string& name, std::size_t cols, std::size_t rows,
                               bool cellArray = false) const {
-    const pb::ArrayRef* a = need(name, pb::DTYPE_FLOAT64, cols, rows);
-    const auto& fr = frames_[a->frame()];
-    std::vector<double> out(fr.size() / sizeof(double));
-    if (!out.empty()) std::memcpy(out.data(), fr.data(), fr.size());
-    if (ctx_.checkFinite) {
-      for (std::size_t i = 0; i < out.size(); ++i) {
-        if (!std::isfinite(out[i])) nonFinite(name, i / cols, out[i], cellArray);
-      }
-    }
-    return out;
+    const double* p = checkedDoubles(name, cols, rows, cellArray);
+    const std::size_t n = frames_[find(name)->frame()].size() / sizeof(double);
+    return std::vector<double>(p, p + n);
   }
   std::vector<Vec3> vec3(const std::string& name, std::size_t rows, bool cell = false) const {
-    const auto d = doubles(name, 3, rows, cell);
-    std::vector<Vec3> v(d.size() / 3);
-    if (!d.empty()) std::memcpy(v[0].data(), d.data(), d.size() * sizeof(double));
+    const double* p = checkedDoubles(name, 3, rows, cell);
+    const std::size_t n = frames_[find(name)->frame()].size() / (3 * sizeof(double));
+    std::vector<Vec3> v;
+    v.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) v.emplace_back(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
     return v;
+  }
+  // Validates the array and returns a pointer to its values in the frame (aligned: ZeroMQ
+  // message buffers are malloc'ed; checked below).
+  const double* checkedDoubles(const std::string& name, std::size_t cols, std::size_t rows,
+                               bool cellArray) const {
+    const pb::ArrayRef* a = need(name, pb::DTYPE_FLOAT64, cols, rows);
+    const auto& fr = frames_[a->frame()];
+    const double* p = static_cast<const double*>(fr.data());
+    if (reinterpret_cast<std::uintptr_t>(p) % alignof(double) != 0) {
+      aligned_.emplace_back(fr.size() / sizeof(double));
+      std::memcpy(aligned_.back().data(), fr.data(), fr.size());
+      p = aligned_.back().data();
+    }
+    if (ctx_.checkFinite) {
+      const std::size_t n = fr.size() / sizeof(double);
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!std::isfinite(p[i])) nonFinite(name, i / cols, p[i], cellArray);
+      }
+    }
+    return p;
   }
   std::vector<std::uint64_t> ids(const std::string& name, std::size_t rows) const {
     const pb::ArrayRef* a = need(name, pb::DTYPE_UINT64, 1, rows);
@@ -263,8 +280,9 @@ class Reader {
   std::vector<zmq::message_t>& frames_;
   const DecodeContext& ctx_;
   double time_;
-  std::vector<bool> used_;
+  std::vector<char> used_;  // (not vector<bool>: GCC 12 -Wnull-dereference false positive)
   std::string kindName_ = "?";
+  mutable std::vector<std::vector<double>> aligned_;  // copies of unaligned frames (rare)
 };
 
 ParticleData readParticles(Reader& r) {
