@@ -13,3 +13,5 @@ armorflow_add_test(NAME test_cfd_facade SOURCES test_facade.cpp LIBS armorflow::
                    LABELS unit)
 armorflow_add_test(NAME test_cfd_turbulence SOURCES test_turbulence.cpp LIBS armorflow::cfd
                    LABELS physics)
+armorflow_add_test(NAME test_cfd_kepsilon SOURCES test_kepsilon.cpp LIBS armorflow::cfd
+                   LABELS physics)

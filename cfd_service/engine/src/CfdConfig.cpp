@@ -103,7 +103,22 @@ void declareCfdConfig(config::Schema& s) {
   s.number("turbulence.kappa", 0.41, 0.1, 1.0, "-", "von Karman constant");
   s.number("turbulence.mixingLengthDelta", 0.0, 0.0, 1e4, "m",
            "outer length scale delta of l = kappa y sqrt(1 - y/delta); 0 = largest wall distance");
-  s.number("turbulence.cmu", 0.09, 0.01, 1.0, "-", "C_mu (k from nu_t |S| / sqrt(C_mu))");
+  s.number("turbulence.cmu", 0.09, 0.01, 1.0, "-",
+           "C_mu: k-epsilon nu_t = C_mu k^2/eps; mixing length k = nu_t |S| / sqrt(C_mu)");
+  s.number("turbulence.c1", 1.44, 0.5, 3.0, "-",
+           "C1 of the k-epsilon eps equation (production; Launder & Spalding 1974)");
+  s.number("turbulence.c2", 1.92, 0.5, 3.0, "-",
+           "C2 of the k-epsilon eps equation (destruction; Launder & Spalding 1974)");
+  s.number("turbulence.sigmaK", 1.0, 0.1, 10.0, "-", "turbulent Prandtl number sigma_k of k");
+  s.number("turbulence.sigmaEpsilon", 1.3, 0.1, 10.0, "-",
+           "turbulent Prandtl number sigma_eps of eps");
+  s.number("turbulence.inletIntensity", 0.05, 0.0, 1.0, "-",
+           "k-epsilon inlet turbulence intensity I: k_in = 1.5 (I U_bulk)^2");
+  s.number("turbulence.inletLengthScale", 0.0, 0.0, 1e4, "m",
+           "k-epsilon inlet length scale l: eps_in = C_mu^0.75 k_in^1.5 / l; 0 = 0.07 x depth "
+           "(extent along inlet.profileAxis)");
+  s.number("turbulence.relaxation", 0.7, 0.01, 1.0, "-",
+           "under-relaxation of k and eps in steady SIMPLE(C) (transient: none)");
 
   config::Schema probe;
   probe.string("name", std::nullopt, "probe name (e.g. ADV '030-080')");
@@ -190,6 +205,13 @@ CfdSettings readCfdSettings(const config::Config& c) {
   s.kappa = c.number("turbulence.kappa");
   s.mixingLengthDelta = c.number("turbulence.mixingLengthDelta");
   s.cmu = c.number("turbulence.cmu");
+  s.keC1 = c.number("turbulence.c1");
+  s.keC2 = c.number("turbulence.c2");
+  s.keSigmaK = c.number("turbulence.sigmaK");
+  s.keSigmaEps = c.number("turbulence.sigmaEpsilon");
+  s.inletTurbulenceIntensity = c.number("turbulence.inletIntensity");
+  s.inletTurbulenceLength = c.number("turbulence.inletLengthScale");
+  s.turbulenceRelaxation = c.number("turbulence.relaxation");
   for (const auto& it : c.listItems("probes"))
     s.probes.push_back(
         {config::itemString(it, "name"), toVec(config::itemVector3(it, "position"))});

@@ -64,7 +64,7 @@ struct Layout {
 
 enum FaceType : std::uint8_t { Unknown = 0, Fixed = 1, OutletP = 2, Outflow = 3 };
 
-constexpr std::uint32_t kSaveVersion = 1;
+constexpr std::uint32_t kSaveVersion = 2;  // 2: + k, eps (version 1 still read)
 constexpr char kMagic[8] = {'A', 'F', 'C', 'F', 'D', 'S', 'T', '1'};
 
 }  // namespace
@@ -89,6 +89,12 @@ struct FlowSolver::Impl {
   std::array<std::vector<std::uint8_t>, 3> ftype, solidInt;
   // Cell fields (Lc layout).
   std::vector<double> p, eps, epsOld, epsTarget, nuEff, nut, kTurb, grainD, Kres, wallDist, strain;
+  // k-epsilon (cell fields, Lc layout): kTurb is k; dissip is eps (m^2/s^3); old values of the
+  // time step; coefficients of the cell-centred scalar transport.
+  std::vector<double> dissip, kOld, dissOld, tAp, tB, prodK, epsWall, srcPk, srcPe;
+  std::array<std::vector<double>, 6> tNb;
+  std::vector<std::uint8_t> wallCell;  // 1 = eps fixed by the wall function
+  bool keps = false, turbInit = false;
   std::vector<Vec3> solidVel, cellSource;
   std::vector<std::uint8_t> solid;
   PoissonSystem ps;
@@ -112,7 +118,15 @@ struct FlowSolver::Impl {
   void fluxes();
   void fillGhosts();
   void fillCellGhosts(std::vector<double>& a) const;
-  void updateTurbulence();
+  void updateTurbulence(double dt);
+  void initKEpsilon();
+  KEpsilonPair inletKEpsilon() const;
+  void solveKEpsilon(double dt);
+  void assembleScalar(double sigma, double inletValue, double dt, const std::vector<double>& phiOld,
+                      const std::vector<double>* reciprocalLinear);
+  void sweepCells(std::vector<double>& phi, int colour);
+  void checkTurbulence(const char* what) const;
+  void eddyViscosityFromKEpsilon();
   void updateResistance();
   void assemble(int d, double dt, double uref);
   void relaxAndResidual(int d, double alpha, double& res, double& norm);
@@ -157,6 +171,7 @@ FlowSolver::Impl::Impl(const CfdSettings& s, const GridSpec& gr) : set(s), grid(
   conv = &findConvectionScheme(set.convectionScheme);
   psolver = makePressureSolver(set.pressureSolver);
   turb = makeTurbulenceModel(set.turbulenceModel);
+  keps = turb->solvesTransport();
   if (!(set.velocityRelaxation > 0.0 && set.velocityRelaxation <= 1.0))
     throw configError(fmt() << "cfd relaxation.velocity = " << set.velocityRelaxation
                             << ", expected in (0, 1]");
@@ -177,6 +192,12 @@ FlowSolver::Impl::Impl(const CfdSettings& s, const GridSpec& gr) : set(s), grid(
   for (auto* v :
        {&p, &eps, &epsOld, &epsTarget, &nuEff, &nut, &kTurb, &grainD, &Kres, &wallDist, &strain})
     v->assign(Lc.size, 0.0);
+  if (keps) {
+    for (auto* v : {&dissip, &kOld, &dissOld, &tAp, &tB, &prodK, &epsWall, &srcPk, &srcPe})
+      v->assign(Lc.size, 0.0);
+    for (auto& a : tNb) a.assign(Lc.size, 0.0);
+    wallCell.assign(Lc.size, 0);
+  }
   solidVel.assign(Lc.size, Vec3::Zero());
   cellSource.assign(grid.cellCount(), Vec3::Zero());
   solid.assign(Lc.size, 0);
@@ -560,7 +581,7 @@ void FlowSolver::Impl::fillGhosts() {
   }
 }
 
-void FlowSolver::Impl::updateTurbulence() {
+void FlowSolver::Impl::updateTurbulence(double dt) {
   if (set.turbulenceModel == "laminar") return;
   const auto& n = grid.counts;
   // Cell-centred velocity gradient from the staggered fields (central differences of the
@@ -609,6 +630,10 @@ void FlowSolver::Impl::updateTurbulence() {
   in.kappa = set.kappa;
   in.delta = delta;
   in.cmu = set.cmu;
+  if (keps) {
+    solveKEpsilon(dt);
+    in.dissipation = &dissip;
+  }
   turb->update(in, nut, kTurb);
 #pragma omp parallel for schedule(static) if (detail::parallelWorth(Lc.size))
   for (std::size_t q = 0; q < Lc.size; ++q) nuEff[q] = solid[q] ? nu : nu + nut[q];
@@ -640,6 +665,309 @@ void FlowSolver::Impl::updateResistance() {
         // dP/L = beta U with the -eps grad p term (docs/cfd.md).
         Kres[q] = ergunCoefficient(e, grainD[q], rho, mu, Usup);
       }
+}
+
+// ------------------------------------------------------------------------ k-epsilon transport
+// Standard k-epsilon (Launder & Spalding 1974) in the porosity-weighted form of Nakayama &
+// Kuwahara (1999), phi = k or eps, eps_f the porosity, u the interstitial velocity:
+//   d(eps_f phi)/dt + div(eps_f u phi) = div(eps_f (nu + nu_t/sigma) grad phi) + eps_f S_phi
+//   S_k   = P_k - eps + eps_inf,   S_eps = (eps/k)(C1 P_k - C2 eps) + C2 eps_inf^2 / k_inf,
+// P_k = nu_t |S|^2. Finite volumes on the cell centres: implicit first-order upwind convection
+// (bounded), central diffusion, implicit Euler in the continuity-subtracted form (like the
+// momentum equations), destruction terms linearised implicitly (S_P = eps/k, C2 eps/k), so every
+// row is an M-matrix row with a non-negative right-hand side: k, eps >= 0 by construction.
+
+KEpsilonPair FlowSolver::Impl::inletKEpsilon() const {
+  const int ax = set.inlet.profileAxis;
+  const double depth = grid.spacing[ax] * grid.counts[static_cast<std::size_t>(ax)];
+  const double l = set.inletTurbulenceLength > 0.0 ? set.inletTurbulenceLength : 0.07 * depth;
+  return inletTurbulence(std::abs(Uin), set.inletTurbulenceIntensity, l, set.cmu);
+}
+
+void FlowSolver::Impl::initKEpsilon() {
+  // Initial field: the inlet values; with the flow stopped those of the largest face speed.
+  KEpsilonPair init = inletKEpsilon();
+  if (Uin == 0.0) {
+    double U = 0.0;
+    for (int d = 0; d < ndim; ++d)
+      for (double v : u[static_cast<std::size_t>(d)]) U = std::max(U, std::abs(v));
+    const int ax = set.inlet.profileAxis;
+    const double depth = grid.spacing[ax] * grid.counts[static_cast<std::size_t>(ax)];
+    const double l = set.inletTurbulenceLength > 0.0 ? set.inletTurbulenceLength : 0.07 * depth;
+    init = inletTurbulence(U, set.inletTurbulenceIntensity, l, set.cmu);
+  }
+  const auto& n = grid.counts;
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const auto q = static_cast<std::size_t>(Lc.idx(i, j, k));
+        kTurb[q] = solid[q] ? 0.0 : init.k;
+        dissip[q] = solid[q] ? 0.0 : init.eps;
+      }
+  kOld = kTurb;
+  dissOld = dissip;
+  turbInit = true;
+}
+
+void FlowSolver::Impl::eddyViscosityFromKEpsilon() {
+  const auto& n = grid.counts;
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const auto q = static_cast<std::size_t>(Lc.idx(i, j, k));
+        nut[q] = solid[q] ? 0.0 : kEpsilonEddyViscosity(kTurb[q], dissip[q], set.cmu);
+        nuEff[q] = nu + nut[q];
+      }
+  fillCellGhosts(nuEff);
+}
+
+// Convection, diffusion and time terms of a cell-centred scalar (k or eps) into tAp, tB, tNb.
+// Faces: interior (a_nb = D + max(-F_out, 0)); inlet (Dirichlet inletValue half a cell away);
+// outlet/outflow zero gradient; wall, free-slip, symmetry and blocked neighbours zero flux (the
+// wall functions act through the sources); z faces of a 2D run carry nothing.
+//
+// reciprocalLinear (the eps equation): the face gradient is taken with 1/phi varying linearly
+// between the cell centres, i.e. the diffusion coefficient is scaled by 4 phi_P phi_N /
+// (phi_P + phi_N)^2 (<= 1, -> 1 on smooth fields). eps ~ 1/y in the log layer, so the linear
+// difference overestimates the flux out of the wall-function cell by 4/3 on any grid (and by
+// 1.07, 1.03, ... further up), which lowered the fitted kappa to 0.34; the reciprocal form is
+// exact in the log layer (docs/cfd.md).
+void FlowSolver::Impl::assembleScalar(double sigma, double inletValue, double dt,
+                                      const std::vector<double>& phiOld,
+                                      const std::vector<double>* reciprocalLinear) {
+  const auto& n = grid.counts;
+#pragma omp parallel for collapse(2) schedule(static) if (detail::parallelWorth(Lc.size))
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const auto q = static_cast<std::size_t>(Lc.idx(i, j, k));
+        for (auto& a : tNb) a[q] = 0.0;
+        if (solid[q]) {
+          tAp[q] = 1.0;
+          tB[q] = 0.0;
+          continue;
+        }
+        const std::array<int, 3> c{i, j, k};
+        const double gP = nu + nut[q] / sigma;
+        double a0 = 0.0, b0 = 0.0;
+        for (int d = 0; d < ndim; ++d) {
+          const auto ud = static_cast<std::size_t>(d);
+          const Layout& L = Lf[ud];
+          const long fm = L.idx(i, j, k);
+          for (int side = 0; side < 2; ++side) {
+            const auto f = static_cast<std::size_t>(side == 1 ? fm + L.s[ud] : fm);
+            const double Fout = side == 1 ? F[ud][f] : -F[ud][f];
+            const bool atB = side == 1 ? c[ud] == n[ud] - 1 : c[ud] == 0;
+            if (atB) {
+              const auto& bc = set.boundary[2 * ud + static_cast<std::size_t>(side)];
+              if (bc.type == BoundaryType::Inlet) {
+                const double a = epsF[ud][f] * gP * A[ud] / (0.5 * h[ud]) + std::max(-Fout, 0.0);
+                a0 += a;
+                b0 += a * inletValue;
+              }
+              continue;
+            }
+            const auto qn =
+                static_cast<std::size_t>(static_cast<long>(q) + (side == 1 ? Lc.s[ud] : -Lc.s[ud]));
+            if (solid[qn]) continue;
+            double g = 0.5 * (gP + nu + nut[qn] / sigma);
+            if (reciprocalLinear) {
+              const double pP = std::max((*reciprocalLinear)[q], kKEpsilonMinEps);
+              const double pN = std::max((*reciprocalLinear)[qn], kKEpsilonMinEps);
+              g *= 4.0 * pP * pN / ((pP + pN) * (pP + pN));
+            }
+            const double a = epsF[ud][f] * g * A[ud] / h[ud] + std::max(-Fout, 0.0);
+            tNb[2 * ud + static_cast<std::size_t>(side)][q] = a;
+            a0 += a;
+          }
+        }
+        if (dt > 0.0) {
+          const double at = V * epsOld[q] / dt;
+          a0 += at;
+          b0 += at * phiOld[q];
+        }
+        tAp[q] = a0;
+        tB[q] = b0;
+      }
+}
+
+void FlowSolver::Impl::sweepCells(std::vector<double>& phi, int colour) {
+  const auto& n = grid.counts;
+  double* x = phi.data();
+  const double* ap = tAp.data();
+  const double* bb = tB.data();
+  const double *w = tNb[0].data(), *ea = tNb[1].data(), *so = tNb[2].data(), *no = tNb[3].data(),
+               *bo = tNb[4].data(), *to = tNb[5].data();
+  const long sy = Lc.s[1], sz = Lc.s[2];
+  const bool th = three;
+#pragma omp parallel for collapse(2) schedule(static) if (detail::parallelWorth(Lc.size))
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j) {
+      const long base = Lc.idx(0, j, k);
+      for (int i = (j + k + colour) & 1; i < n[0]; i += 2) {
+        const long q = base + i;
+        double s =
+            bb[q] + w[q] * x[q - 1] + ea[q] * x[q + 1] + so[q] * x[q - sy] + no[q] * x[q + sy];
+        if (th) s += bo[q] * x[q - sz] + to[q] * x[q + sz];
+        x[q] = s / ap[q];
+      }
+    }
+}
+
+void FlowSolver::Impl::checkTurbulence(const char* what) const {
+  const auto& n = grid.counts;
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const auto q = static_cast<std::size_t>(Lc.idx(i, j, k));
+        if (solid[q]) continue;
+        if (!(kTurb[q] >= 0.0) || !std::isfinite(kTurb[q]))
+          numericalFailure(
+              "turbulent-kinetic-energy", i, j, k,
+              fmt() << "negative or non-finite value (" << kTurb[q] << " m^2/s^2) " << what);
+        if (!(dissip[q] >= 0.0) || !std::isfinite(dissip[q]))
+          numericalFailure(
+              "dissipation-rate", i, j, k,
+              fmt() << "negative or non-finite value (" << dissip[q] << " m^2/s^3) " << what);
+      }
+}
+
+void FlowSolver::Impl::solveKEpsilon(double dt) {
+  if (!turbInit) initKEpsilon();
+  const auto& n = grid.counts;
+  const double cmu = set.cmu, kap = set.kappa, c1 = set.keC1, c2 = set.keC2;
+  const double alpha = dt > 0.0 ? 1.0 : set.turbulenceRelaxation;
+  const KEpsilonPair inl = inletKEpsilon();
+  eddyViscosityFromKEpsilon();
+  // Sources per unit fluid volume: production prodK (interior nu_t |S|^2, wall cells the wall
+  // function), the fixed eps of the wall cells (epsWall), the porous sources srcPk, srcPe
+  // (Nakayama & Kuwahara 1999).
+#pragma omp parallel for collapse(2) schedule(static) if (detail::parallelWorth(Lc.size))
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const auto q = static_cast<std::size_t>(Lc.idx(i, j, k));
+        wallCell[q] = 0;
+        prodK[q] = 0.0;
+        epsWall[q] = 0.0;
+        srcPk[q] = 0.0;
+        srcPe[q] = 0.0;
+        if (solid[q]) continue;
+        Vec3 uc(0, 0, 0);
+        for (int d = 0; d < ndim; ++d) {
+          const auto ud = static_cast<std::size_t>(d);
+          const long f = Lf[ud].idx(i, j, k);
+          uc[d] = 0.5 * (u[ud][static_cast<std::size_t>(f)] +
+                         u[ud][static_cast<std::size_t>(f + Lf[ud].s[ud])]);
+        }
+        const std::array<int, 3> c{i, j, k};
+        const double kq = std::max(kTurb[q], kKEpsilonMinK);
+        double Pw = 0.0, ew = 0.0;
+        bool wall = false;
+        for (int e = 0; e < ndim; ++e) {
+          const auto ue = static_cast<std::size_t>(e);
+          for (int side = 0; side < 2; ++side) {
+            const bool atB = side == 1 ? c[ue] == n[ue] - 1 : c[ue] == 0;
+            double ks = 0.0;
+            Vec3 uw(0, 0, 0);
+            if (atB) {
+              const auto& bc = set.boundary[2 * ue + static_cast<std::size_t>(side)];
+              if (bc.type != BoundaryType::Wall) continue;
+              ks = bc.roughness;
+              uw = bc.wallVelocity;
+            } else {
+              const auto qn = static_cast<std::size_t>(static_cast<long>(q) +
+                                                       (side == 1 ? Lc.s[ue] : -Lc.s[ue]));
+              if (!solid[qn]) continue;  // blocked neighbour: a smooth wall (as in momentum)
+            }
+            Vec3 rel = uc - uw;
+            rel[e] = 0.0;
+            const double Ut = rel.norm();
+            const double yp = 0.5 * h[ue];
+            const double us = wallFrictionVelocity(Ut, yp, ks, nu, kap);
+            if (ks <= 0.0 && us * yp / nu < 11.0) {
+              ew = std::max(ew, 2.0 * nu * kq / (yp * yp));  // viscous sublayer: no production
+            } else {
+              const double tau = std::max(nu * Ut / yp, us * us);  // as the momentum wall law
+              Pw += wallProduction(tau, kq, yp, cmu, kap);
+              ew = std::max(ew, wallDissipation(kq, yp, cmu, kap));
+            }
+            wall = true;
+          }
+        }
+        if (wall) {
+          wallCell[q] = 1;
+          prodK[q] = Pw;
+          epsWall[q] = std::max(ew, kKEpsilonMinEps);
+        } else {
+          prodK[q] = nut[q] * strain[q] * strain[q];
+        }
+        if (grainD[q] > 0.0 && eps[q] < 1.0) {
+          const double ud = eps[q] * (uc - solidVel[q]).norm();  // Darcian speed
+          const KEpsilonPair lim = porousTurbulenceLimit(eps[q], ud, grainD[q]);
+          srcPk[q] = lim.eps;
+          srcPe[q] = lim.k > 0.0 ? c2 * lim.eps * lim.eps / lim.k : 0.0;
+        }
+      }
+  const int sweeps = std::max(2, set.momentumSweeps);
+  // k equation.
+  assembleScalar(set.keSigmaK, inl.k, dt, kOld, nullptr);
+#pragma omp parallel for collapse(2) schedule(static) if (detail::parallelWorth(Lc.size))
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const auto q = static_cast<std::size_t>(Lc.idx(i, j, k));
+        if (solid[q]) continue;
+        const double w = eps[q] * V;
+        const double kq = std::max(kTurb[q], kKEpsilonMinK);
+        const double eq = std::max(dissip[q], kKEpsilonMinEps);
+        tAp[q] += w * eq / kq;
+        tB[q] += w * (prodK[q] + srcPk[q]);
+        const double apr = tAp[q] / alpha;
+        tB[q] += (apr - tAp[q]) * kTurb[q];
+        tAp[q] = apr;
+      }
+  for (int s = 0; s < sweeps; ++s) {
+    sweepCells(kTurb, 0);
+    sweepCells(kTurb, 1);
+    sweepCells(kTurb, 1);
+    sweepCells(kTurb, 0);
+  }
+  checkTurbulence("after the k solve");
+  for (std::size_t q = 0; q < Lc.size; ++q)
+    if (!solid[q]) kTurb[q] = std::max(kTurb[q], kKEpsilonMinK);
+  // eps equation (wall cells: local equilibrium value, fixed).
+  assembleScalar(set.keSigmaEps, inl.eps, dt, dissOld, &dissip);
+#pragma omp parallel for collapse(2) schedule(static) if (detail::parallelWorth(Lc.size))
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const auto q = static_cast<std::size_t>(Lc.idx(i, j, k));
+        if (solid[q]) continue;
+        if (wallCell[q]) {
+          for (auto& a : tNb) a[q] = 0.0;
+          tAp[q] = 1.0;
+          tB[q] = epsWall[q];
+          continue;
+        }
+        const double w = eps[q] * V;
+        const double kq = std::max(kTurb[q], kKEpsilonMinK);
+        const double eq = std::max(dissip[q], kKEpsilonMinEps);
+        tAp[q] += w * c2 * eq / kq;
+        tB[q] += w * (c1 * prodK[q] * eq / kq + srcPe[q]);
+        const double apr = tAp[q] / alpha;
+        tB[q] += (apr - tAp[q]) * dissip[q];
+        tAp[q] = apr;
+      }
+  for (int s = 0; s < sweeps; ++s) {
+    sweepCells(dissip, 0);
+    sweepCells(dissip, 1);
+    sweepCells(dissip, 1);
+    sweepCells(dissip, 0);
+  }
+  checkTurbulence("after the epsilon solve");
+  for (std::size_t q = 0; q < Lc.size; ++q)
+    if (!solid[q]) dissip[q] = std::max(dissip[q], kKEpsilonMinEps);
 }
 
 void FlowSolver::Impl::assemble(int d, double dt, double uref) {
@@ -1159,11 +1487,12 @@ void FlowSolver::Impl::checkFinite(const char* what) const {
       for (int i = 0; i < n[0]; ++i)
         if (!std::isfinite(p[static_cast<std::size_t>(Lc.idx(i, j, k))]))
           numericalFailure("pressure", i, j, k, std::string("non-finite value ") + what);
+  if (keps && turbInit) checkTurbulence(what);
 }
 
 FlowSolver::Impl::IterStats FlowSolver::Impl::iterate(double alphaU, double alphaP, double dt) {
   IterStats st;
-  updateTurbulence();
+  updateTurbulence(dt);
   updateResistance();
   fillGhosts();
   double momMax = 0.0;
@@ -1407,6 +1736,11 @@ StepReport FlowSolver::advance(double dt) {
     throw numericalError(fmt() << "advance: dt = " << dt << " s, expected > 0");
   m.lastDt = dt;
   m.uOld = m.u;
+  if (m.keps) {
+    if (!m.turbInit) m.initKEpsilon();
+    m.kOld = m.kTurb;
+    m.dissOld = m.dissip;
+  }
   m.epsOld = m.eps;
   m.epsFOld = m.epsF;
   // Porosity relaxation: eps <- eps + clamp((target - eps)(1 - exp(-dt/tau)), +-maxRate dt).
@@ -1600,6 +1934,29 @@ std::vector<double> FlowSolver::turbulentKineticEnergy() const {
   return out;
 }
 
+std::vector<double> FlowSolver::turbulentDissipation() const {
+  const Impl& m = *impl_;
+  const auto& n = m.grid.counts;
+  std::vector<double> out(m.grid.cellCount(), 0.0);
+  if (!m.keps) return out;
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i)
+        out[m.gidx(i, j, k)] = m.dissip[static_cast<std::size_t>(m.Lc.idx(i, j, k))];
+  return out;
+}
+
+std::vector<double> FlowSolver::eddyViscosity() const {
+  const Impl& m = *impl_;
+  const auto& n = m.grid.counts;
+  std::vector<double> out(m.grid.cellCount(), 0.0);
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i)
+        out[m.gidx(i, j, k)] = m.nut[static_cast<std::size_t>(m.Lc.idx(i, j, k))];
+  return out;
+}
+
 std::vector<double> FlowSolver::velocityFluctuation() const {
   auto k = turbulentKineticEnergy();
   for (auto& v : k) v = std::sqrt(2.0 * std::max(v, 0.0) / 3.0);
@@ -1696,6 +2053,10 @@ void FlowSolver::save(std::ostream& o) const {
     for (int d = 0; d < 3; ++d) cs[3 * i + static_cast<std::size_t>(d)] = m.cellSource[i][d];
   putVec(o, sv);
   putVec(o, cs);
+  // Version 2: the transported turbulence (k, eps) and whether it was initialised.
+  put(o, static_cast<std::uint8_t>(m.turbInit ? 1 : 0));
+  putVec(o, m.kTurb);
+  putVec(o, m.keps ? m.dissip : std::vector<double>(m.kTurb.size(), 0.0));
   if (!o) throw ioError("CFD checkpoint: write failed");
 }
 
@@ -1707,7 +2068,7 @@ void FlowSolver::restore(std::istream& in) {
     throw ioError("CFD checkpoint: not an ArmorFlow CFD state (bad magic)");
   std::uint32_t ver = 0;
   get(in, ver);
-  if (ver != kSaveVersion)
+  if (ver != kSaveVersion && ver != 1)
     throw ioError(fmt() << "CFD checkpoint: version " << ver << ", this build reads version "
                         << kSaveVersion);
   for (int d = 0; d < 3; ++d) {
@@ -1744,6 +2105,21 @@ void FlowSolver::restore(std::istream& in) {
   std::vector<double> sv(3 * m.solidVel.size()), cs(3 * m.cellSource.size());
   getVec(in, sv, "solid velocity");
   getVec(in, cs, "cell momentum source");
+  if (ver >= 2) {
+    std::uint8_t ti = 0;
+    get(in, ti);
+    std::vector<double> kk(m.kTurb.size()), ee(m.kTurb.size());
+    getVec(in, kk, "turbulent kinetic energy");
+    getVec(in, ee, "dissipation rate");
+    if (!in) throw ioError("CFD checkpoint: truncated");
+    m.kTurb = kk;
+    if (m.keps) {
+      m.dissip = ee;
+      m.turbInit = ti != 0;
+    }
+  } else if (m.keps) {
+    m.turbInit = false;  // a version-1 state has no k and eps: restart them from the inlet values
+  }
   if (!in) throw ioError("CFD checkpoint: truncated");
   for (std::size_t i = 0; i < m.solidVel.size(); ++i)
     for (int d = 0; d < 3; ++d) m.solidVel[i][d] = sv[3 * i + static_cast<std::size_t>(d)];
@@ -1752,6 +2128,10 @@ void FlowSolver::restore(std::istream& in) {
   m.distributeSource();
   m.facePorosity();
   m.fluxes();
+  if (m.keps && m.turbInit) {
+    m.checkTurbulence("in the restored checkpoint");
+    m.eddyViscosityFromKEpsilon();
+  }
 }
 
 }  // namespace armorflow::cfd

@@ -103,6 +103,14 @@ struct CfdSettings {
   double kappa = 0.41;             // von Karman constant
   double mixingLengthDelta = 0.0;  // m, outer length scale; 0 -> largest wall distance
   double cmu = 0.09;
+  // Standard k-epsilon (Launder & Spalding 1974); C_mu is cmu above.
+  double keC1 = 1.44;
+  double keC2 = 1.92;
+  double keSigmaK = 1.0;
+  double keSigmaEps = 1.3;
+  double inletTurbulenceIntensity = 0.05;  // -, k_in = 1.5 (I U_bulk)^2
+  double inletTurbulenceLength = 0.0;      // m, eps_in = C_mu^0.75 k^1.5 / l; 0 -> 0.07 depth
+  double turbulenceRelaxation = 0.7;       // -, under-relaxation of k and eps in steady SIMPLE
 
   std::vector<Probe> probes;
   std::vector<ObstacleBox> boxes;

@@ -83,6 +83,8 @@ class FlowSolver {
   std::vector<Vec3> pressureGradient() const;          // Pa/m, grad p_d
   std::vector<double> turbulentKineticEnergy() const;  // m^2/s^2 (0 when laminar)
   std::vector<double> velocityFluctuation() const;     // m/s, sqrt(2k/3)
+  std::vector<double> turbulentDissipation() const;    // m^2/s^3, eps of k-epsilon (0 otherwise)
+  std::vector<double> eddyViscosity() const;           // m^2/s, nu_t of the last update
   std::vector<std::uint8_t> solidMask() const;         // 1 = blocked cell
 
   Vec3 velocityAt(const Vec3& x) const;    // m/s
