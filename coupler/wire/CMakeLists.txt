@@ -10,3 +10,6 @@ target_include_directories(armorflow_wire PUBLIC include)
 target_link_libraries(armorflow_wire
   PUBLIC armorflow::common cppzmq Threads::Threads
   PRIVATE armorflow::proto armorflow::warnings)
+# GCC 12 reports -Wnull-dereference inside the generated protobuf accessors once they are inlined
+# here (the generated header is a SYSTEM include, but middle-end warnings ignore that).
+set_source_files_properties(src/Codec.cpp PROPERTIES COMPILE_OPTIONS "-Wno-null-dereference")

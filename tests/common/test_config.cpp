@@ -132,3 +132,22 @@ TEST(Config, BrokenYamlNamesTheLine) {
   EXPECT_THROW(Document::fromString(kGood, "x", {"novalue"}), Error);
   EXPECT_THROW(Document::load("/nonexistent/file.yaml"), Error);
 }
+
+TEST(Config, RemovingAKeyKeepsEveryOtherDefault) {
+  // Regression: reshuffling KeySpecs once overwrote defaults through yaml-cpp's Node::operator=.
+  Schema s;
+  s.number("a", 1.0, 0, 10, "m", "a");
+  s.number("b", 2.0, 0, 10, "m", "b");
+  s.number("c", 3.0, 0, 10, "m", "c");
+  s.remove("a", "set elsewhere");
+  Schema copy;
+  copy = s;
+  const auto doc = Document::fromString("{}", "x.yaml");
+  const Config c(doc, copy);
+  EXPECT_DOUBLE_EQ(c.number("b"), 2.0);
+  EXPECT_DOUBLE_EQ(c.number("c"), 3.0);
+  const auto bad = Document::fromString("a: 1\n", "x.yaml");
+  const auto issues = validate(bad, copy);
+  ASSERT_EQ(issues.size(), 1u);
+  EXPECT_NE(issues[0].message.find("not accepted here: set elsewhere"), std::string::npos);
+}

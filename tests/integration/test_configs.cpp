@@ -101,3 +101,15 @@ TEST(GoodConfig, DefaultScenarioValidates) {
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("valid"), std::string::npos);
 }
+
+TEST(Documentation, ConfigurationReferenceIsCurrent) {
+  // docs/configuration.md is `armorflow schema` plus a short header: regenerate it when keys change.
+  const std::string dir = tempDir("schema");
+  const auto r = run({bin("armorflow"), "schema"}, dir);
+  ASSERT_EQ(r.code, 0);
+  const std::string doc = readFile(src("docs/configuration.md"));
+  const auto start = doc.find("## Configuration keys");
+  ASSERT_NE(start, std::string::npos);
+  EXPECT_EQ(doc.substr(start), r.out) << "docs/configuration.md is out of date: run\n"
+                                         "  build/bin/armorflow schema and replace the table";
+}

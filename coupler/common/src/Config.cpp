@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iomanip>
 #include <set>
 #include <sstream>
 
@@ -206,6 +207,23 @@ std::string Document::dump() const {
 }
 
 // ---------------------------------------------------------------- KeySpec
+KeySpec& KeySpec::operator=(const KeySpec& o) {
+  if (this == &o) return *this;
+  key = o.key;
+  type = o.type;
+  unit = o.unit;
+  doc = o.doc;
+  required = o.required;
+  def.reset(o.def);
+  min = o.min;
+  max = o.max;
+  minCount = o.minCount;
+  maxCount = o.maxCount;
+  choices = o.choices;
+  item = o.item;
+  return *this;
+}
+
 std::string KeySpec::expected() const {
   switch (type) {
     case Type::Number:
@@ -384,15 +402,36 @@ Schema& Schema::merge(const Schema& other, const std::string& prefix) {
   return *this;
 }
 
+namespace {
+// A default as a person writes it: 0.2, not 0.20000000000000001.
+std::string defaultText(const YAML::Node& n) {
+  auto one = [](const YAML::Node& x) {
+    double v = 0;
+    if (x.IsScalar() && toDouble(x, v) && x.Scalar().find_first_of("0123456789") != std::string::npos) {
+      std::ostringstream o;
+      o << std::setprecision(10) << v;
+      return o.str();
+    }
+    return scalarText(x);
+  };
+  if (n.IsSequence()) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < n.size(); ++i) s += (i ? ", " : "") + one(n[i]);
+    return s + "]";
+  }
+  return one(n);
+}
+}  // namespace
+
 std::string Schema::reference(const std::string& title) const {
   std::ostringstream o;
   o << "## " << title << "\n\n| key | type / range | default | description |\n|---|---|---|---|\n";
   for (const auto& k : *keys_) {
-    std::string def = k.required ? "required" : scalarText(k.def);
+    std::string def = k.required ? "required" : defaultText(k.def);
     o << "| `" << k.key << "` | " << k.expected() << " | " << def << " | " << k.doc << " |\n";
     if (k.type == Type::List && k.item) {
       for (const auto& f : k.item->keys()) {
-        std::string d = f.required ? "required" : scalarText(f.def);
+        std::string d = f.required ? "required" : defaultText(f.def);
         o << "| `" << k.key << "[]." << f.key << "` | " << f.expected() << " | " << d << " | "
           << f.doc << " |\n";
       }

@@ -91,6 +91,11 @@ class Schema {
 };
 
 struct KeySpec {
+  KeySpec() = default;
+  KeySpec(const KeySpec&) = default;
+  // yaml-cpp's Node::operator= writes into the referenced node instead of rebinding, which would
+  // corrupt a shared default when a vector of KeySpec is reshuffled; rebind with reset().
+  KeySpec& operator=(const KeySpec& o);
   std::string key;
   Type type = Type::Number;
   std::string unit;
