@@ -12,7 +12,14 @@ endif()
 option(ARMORFLOW_WERROR "Treat warnings as errors (CI)" OFF)
 option(ARMORFLOW_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(ARMORFLOW_BUILD_BENCH "Build the benchmarks in bench/" ON)
-set(ARMORFLOW_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH
+# The project's shared folder (reference data, peer inputs) sits beside the repository; a clone
+# elsewhere falls back to the copy of the reference tables in tests/data/shared.
+if(EXISTS "${PROJECT_SOURCE_DIR}/../shared/reference")
+  set(_shared_default "${PROJECT_SOURCE_DIR}/../shared")
+else()
+  set(_shared_default "${PROJECT_SOURCE_DIR}/tests/data/shared")
+endif()
+set(ARMORFLOW_SHARED_DIR "${_shared_default}" CACHE PATH
     "Folder with the reference data and peer inputs (shared/)")
 
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")

@@ -1,7 +1,7 @@
 # ArmorFlow default scenario: a short reach of the seed paper's flume (1.47 m wide, 1.30 m water
 # depth) with a 1:1 revetment of CP90/250 armor stones against the left wall (y = 0) on a rigid
 # core, under two flow steps. Coordinates: x along the flow, y across from the left wall, z up.
-# Small enough to run in a few minutes on 2 cores; configs/flume_*.yaml hold the full campaigns.
+# Small enough to run in a few minutes on 2 cores (the full flume campaigns are issue 5).
 run:
   name: default
   progress_interval: 5
