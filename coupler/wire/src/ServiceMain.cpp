@@ -1,0 +1,48 @@
+#include "armorflow/wire/ServiceMain.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <csignal>
+#include <iostream>
+
+#include "armorflow/common/Endpoint.hpp"
+#include "armorflow/common/Error.hpp"
+#include "armorflow/common/Memory.hpp"
+
+namespace armorflow::wire {
+namespace {
+std::atomic<bool> g_stop{false};
+extern "C" void onSignal(int) { g_stop = true; }
+}  // namespace
+
+int serviceMain(int argc, char** argv, Role role, const std::string& name,
+                SolverHandler& handler) {
+  keepFreedMemoryForReuse();
+  CLI::App app{"ArmorFlow " + name + ": a solver service speaking the coupling protocol"};
+  ServiceOptions opt;
+  double idle = 30.0;
+  app.add_option("--listen", opt.endpoint, "endpoint to bind: tcp://HOST:PORT or ipc://PATH")
+      ->required();
+  app.add_option("--idle-timeout", idle, "s: exit when the coupler sends nothing for this long");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : static_cast<int>(ExitCode::Usage);
+  }
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  opt.role = role;
+  opt.name = name;
+  opt.idleTimeout = std::chrono::milliseconds(static_cast<long>(idle * 1000));
+  opt.stop = &g_stop;
+  try {
+    checkEndpoint(opt.endpoint, "--listen");
+    return runService(opt, handler);
+  } catch (const Error& e) {
+    std::cerr << name << ": error: " << e.what() << "\n";
+    return static_cast<int>(e.code());
+  }
+}
+
+}  // namespace armorflow::wire
