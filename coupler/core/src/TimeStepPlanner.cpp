@@ -39,7 +39,7 @@ TimeStepChoice chooseTimeSteps(double demStable, double cfdStable, double relaxa
     c.demTimeStep = c.interval / static_cast<double>(c.substeps);
   } else {
     const double target = std::min({cfdStable, ruleLimit, rules.maxInterval});
-    c.substeps = std::max(1L, static_cast<long>(std::floor(target / demStable)));
+    c.substeps = std::max(1L, static_cast<long>(std::floor(target / demStable * (1 + 1e-12))));
     c.demTimeStep = demStable;
     c.interval = static_cast<double>(c.substeps) * demStable;
   }

@@ -1,0 +1,2 @@
+armorflow_add_test(NAME test_coupling_planner SOURCES test_planner.cpp LIBS armorflow::coupling LABELS unit)
+armorflow_add_test(NAME test_coupling_output SOURCES test_output.cpp LIBS armorflow::coupling HDF5::HDF5 LABELS unit)
