@@ -1,0 +1,416 @@
+#!/usr/bin/python3
+"""Flume-experiment post-processing of an ArmorFlow run (docs/flume-outputs.md).
+
+    scripts/flume_report.py RUN_DIR [--grid 0.005] [--thresholds 0.25,0.5,1.0] [--floor auto|nan|Z]
+
+Reads RUN_DIR/results.h5 (never modified), writes RUN_DIR/analysis.h5 and RUN_DIR/plots/*.png.
+Debian python only: python3-h5py, python3-numpy, python3-matplotlib.
+Exit codes: 0 success, 1 bad command line, 2 input missing or incomplete, 7 output not writable.
+"""
+import argparse
+import os
+import sys
+
+import numpy as np
+
+try:
+    import h5py
+except ImportError:  # pragma: no cover
+    sys.stderr.write("flume_report: python3-h5py is not installed (apt-get install python3-h5py)\n")
+    sys.exit(2)
+
+SETTLE, TWO_WAY = 4, 3
+
+
+class InputError(Exception):
+    """results.h5 missing or lacking what the report needs (exit 2)."""
+
+
+def scalar_attr(obj, name, path):
+    if name not in obj.attrs:
+        raise InputError(f"{path}: {obj.name} has no attribute '{name}'")
+    v = np.asarray(obj.attrs[name]).reshape(-1)
+    return v[0].item()
+
+
+def text_attr(obj, name, default=""):
+    v = obj.attrs.get(name, default)
+    if isinstance(v, bytes):
+        return v.decode()
+    if isinstance(v, np.ndarray):
+        v = v.reshape(-1)[0]
+        return v.decode() if isinstance(v, bytes) else str(v)
+    return str(v)
+
+
+def need(group, name, path):
+    if name not in group:
+        raise InputError(f"{path}: {group.name}/{name} is missing")
+    return group[name][()]
+
+
+# ---------------------------------------------------------------------------------------------
+# Flow steps
+# ---------------------------------------------------------------------------------------------
+def flow_steps(snaps):
+    """snaps: list of (name, time, stage) sorted by name. Returns the list of snapshot indices
+    that end a flow step: the last snapshot of a settle run (stage 4) that follows a two-way
+    stage (3) seen since the previous step end."""
+    ends, seen_two_way = [], False
+    for i, (_, _, stage) in enumerate(snaps):
+        if stage == TWO_WAY:
+            seen_two_way = True
+        last_of_run = i + 1 == len(snaps) or snaps[i + 1][2] != SETTLE
+        if stage == SETTLE and last_of_run and seen_two_way:
+            ends.append(i)
+            seen_two_way = False
+    return ends
+
+
+# ---------------------------------------------------------------------------------------------
+# Laser scan
+# ---------------------------------------------------------------------------------------------
+def scan_grid(scans, dx):
+    """One (x0, y0, nx, ny) for all scans so that maps can be subtracted cell by cell.
+    Grid points are x0 + i dx, y0 + j dx with x0, y0 integer multiples of dx."""
+    lo = np.array([np.inf, np.inf])
+    hi = -lo
+    for s in scans:
+        c, r = s["ball_position"], s["ball_radius"]
+        if len(r):
+            lo = np.minimum(lo, (c[:, :2] - r[:, None]).min(axis=0))
+            hi = np.maximum(hi, (c[:, :2] + r[:, None]).max(axis=0))
+    if not np.all(np.isfinite(lo)):
+        raise InputError("no balls in any scanned snapshot")
+    i0 = np.floor(lo / dx).astype(int)
+    i1 = np.ceil(hi / dx).astype(int)
+    n = i1 - i0 + 1
+    return i0[0] * dx, i0[1] * dx, int(n[0]), int(n[1])
+
+
+def height_map(centres, radii, x0, y0, dx, nx, ny):
+    """[ny, nx]: highest z of any ball surface above grid point (x0 + i dx, y0 + j dx);
+    z_c + sqrt(r^2 - d^2) for horizontal distance d < r; NaN where no ball."""
+    h = np.full((ny, nx), -np.inf)
+    for (cx, cy, cz), r in zip(centres, radii):
+        i_lo = max(int(np.ceil((cx - r - x0) / dx)), 0)
+        i_hi = min(int(np.floor((cx + r - x0) / dx)), nx - 1)
+        j_lo = max(int(np.ceil((cy - r - y0) / dx)), 0)
+        j_hi = min(int(np.floor((cy + r - y0) / dx)), ny - 1)
+        if i_lo > i_hi or j_lo > j_hi:
+            continue
+        xs = x0 + dx * np.arange(i_lo, i_hi + 1)
+        ys = y0 + dx * np.arange(j_lo, j_hi + 1)
+        d2 = (xs[None, :] - cx) ** 2 + (ys[:, None] - cy) ** 2
+        inside = d2 < r * r
+        z = np.where(inside, cz + np.sqrt(np.where(inside, r * r - d2, 0.0)), -np.inf)
+        win = h[j_lo:j_hi + 1, i_lo:i_hi + 1]
+        np.maximum(win, z, out=win)
+    h[np.isneginf(h)] = np.nan
+    return h
+
+
+def height_difference(new, old, floor):
+    """new - old in mm. Where only one scan has a stone, the other is taken as the floor
+    (None: NaN there). NaN where neither has a stone."""
+    a, b = new.copy(), old.copy()
+    if floor is not None:
+        a[np.isnan(a) & ~np.isnan(b)] = floor
+        b[np.isnan(b) & ~np.isnan(a)] = floor
+    return (a - b) * 1000.0
+
+
+# ---------------------------------------------------------------------------------------------
+# Reading
+# ---------------------------------------------------------------------------------------------
+def read_run(path):
+    if not os.path.isfile(path):
+        raise InputError(f"{path}: file not found (expected the run's results.h5)")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        raise InputError(f"{path}: cannot be opened as HDF5 ({e})")
+    with f:
+        if "snapshots" not in f or len(f["snapshots"]) == 0:
+            raise InputError(f"{path}: no /snapshots (the run wrote no output interval)")
+        snaps = []
+        for name in sorted(f["snapshots"]):
+            g = f["snapshots"][name]
+            snaps.append((name, float(scalar_attr(g, "time", path)),
+                          int(round(scalar_attr(g, "stage", path)))))
+        ends = flow_steps(snaps)
+        if not ends:
+            stages = "".join(str(s[2]) for s in snaps)
+            raise InputError(f"{path}: no complete flow step (no settle-stage (4) snapshot after "
+                             f"a two-way stage (3)); snapshot stages in order: {stages}")
+        wanted = [0] + ends
+        scans = []
+        for i in wanted:
+            name, t, stage = snaps[i]
+            g = f["snapshots"][name]
+            if "dem" not in g:
+                raise InputError(f"{path}: {g.name}/dem is missing")
+            d = g["dem"]
+            scan = {"name": name, "time": t, "stage": stage}
+            for k in ("ball_position", "ball_radius", "ball_body", "position", "id", "diameter"):
+                scan[k] = need(d, k, path)
+            scan["ball_position"] = np.asarray(scan["ball_position"], float).reshape(-1, 3)
+            scan["position"] = np.asarray(scan["position"], float).reshape(-1, 3)
+            scans.append(scan)
+        series = {}
+        if "series" in f:
+            for k in ("time", "stage"):
+                if k in f["series"]:
+                    series[k] = f["series"][k][()]
+        probes = None
+        if "probes" in f and "velocity" in f["probes"] and "time" in f["probes"]:
+            p = f["probes"]
+            vel = p["velocity"][()]
+            names = [n for n in text_attr(p, "names").split(",") if n]
+            if len(names) != vel.shape[1]:
+                names = [f"probe{i}" for i in range(vel.shape[1])]
+            pos = p["position"][()] if "position" in p else None
+            probes = {"time": p["time"][()], "velocity": vel, "names": names, "position": pos}
+    return snaps, ends, scans, series, probes
+
+
+# ---------------------------------------------------------------------------------------------
+# Per-step analysis
+# ---------------------------------------------------------------------------------------------
+def displacement(prev, cur):
+    ida, idb = np.asarray(prev["id"]).astype(np.int64), np.asarray(cur["id"]).astype(np.int64)
+    common, ia, ib = np.intersect1d(ida, idb, return_indices=True)
+    disp = cur["position"][ib] - prev["position"][ia]
+    unmatched = len(ida) + len(idb) - 2 * len(common)
+    return common, disp, unmatched
+
+
+def probe_stats(series, probes, t_start, t_end):
+    """Mean and standard deviation of each probe's speed over the two-way coupling steps with
+    t_start < t <= t_end. Returns (mean, std, samples) or None without probe data."""
+    if probes is None or "time" not in series or "stage" not in series:
+        return None
+    st, ss = np.asarray(series["time"], float), np.asarray(series["stage"])
+    pt = np.asarray(probes["time"], float)
+    scale = max(1.0, float(np.abs(st).max()) if len(st) else 1.0)
+    two_way_times = st[(ss == TWO_WAY) & (st > t_start) & (st <= t_end + 1e-12 * scale)]
+    sel = np.zeros(len(pt), bool)
+    for t in two_way_times:
+        k = np.argmin(np.abs(pt - t))
+        if abs(pt[k] - t) <= 1e-9 * scale:
+            sel[k] = True
+    n_probe = probes["velocity"].shape[1]
+    if not sel.any():
+        return np.full(n_probe, np.nan), np.full(n_probe, np.nan), 0
+    speed = np.linalg.norm(probes["velocity"][sel], axis=2)  # [samples, probes]
+    return speed.mean(axis=0), speed.std(axis=0), int(sel.sum())
+
+
+def write_ds(g, name, data, unit, **attrs):
+    d = g.create_dataset(name, data=data)
+    d.attrs["unit"] = unit
+    for k, v in attrs.items():
+        d.attrs[k] = v
+    return d
+
+
+# ---------------------------------------------------------------------------------------------
+# Plots
+# ---------------------------------------------------------------------------------------------
+def make_plots(plot_dir, steps, probes, extent_info, thresholds):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    os.makedirs(plot_dir, exist_ok=True)
+    written = []
+    x0, y0, dx, nx, ny = extent_info
+    extent = [x0 - dx / 2, x0 + (nx - 0.5) * dx, y0 - dx / 2, y0 + (ny - 0.5) * dx]
+
+    for s in steps:
+        diff = s["height_difference"]
+        lim = np.nanmax(np.abs(diff)) if np.isfinite(diff).any() else 0.0
+        lim = lim if lim > 0 else 1.0
+        fig, ax = plt.subplots(figsize=(7, 5))
+        cmap = plt.get_cmap("bwr").copy()
+        cmap.set_bad("0.85")
+        im = ax.imshow(diff, origin="lower", extent=extent, cmap=cmap, vmin=-lim, vmax=lim,
+                       interpolation="nearest")
+        fig.colorbar(im, ax=ax, label="height difference (mm)")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_title(f"flow step {s['k']}: scan t = {s['time']:.3g} s minus t = {s['prev_time']:.3g} s\n"
+                     "blue erosion, red deposition")
+        ax.set_aspect("equal")
+        p = os.path.join(plot_dir, f"height_difference_step{s['k']:02d}.png")
+        fig.savefig(p, dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        written.append(p)
+
+    # displaced-stone counts
+    fig, ax = plt.subplots(figsize=(7, 4))
+    width = 0.8 / max(len(thresholds), 1)
+    ks = np.array([s["k"] for s in steps])
+    for j, th in enumerate(thresholds):
+        ax.bar(ks + (j - (len(thresholds) - 1) / 2) * width, [s["counts"][j] for s in steps],
+               width, label=f"> {th:g} Dn50")
+    ax.set_xticks(ks)
+    ax.set_xlabel("flow step")
+    ax.set_ylabel("displaced stones")
+    ax.legend()
+    p = os.path.join(plot_dir, "displaced_counts.png")
+    fig.savefig(p, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    written.append(p)
+
+    if probes is not None and any(s["probe_mean"] is not None for s in steps):
+        names = probes["names"]
+        if probes["position"] is not None:
+            px = np.asarray(probes["position"])[:, 0]
+        else:
+            px = np.array([float(n.split("-")[0]) / 100.0 for n in names])
+        order = np.argsort(px, kind="stable")
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for s in steps:
+            if s["probe_mean"] is not None:
+                ax.plot(px[order], s["probe_mean"][order], "o-", label=f"step {s['k']}")
+        ax.set_xticks(px[order])
+        ax.set_xticklabels([f"{px[i]:g}\n{names[i]}" for i in order], fontsize=8)
+        ax.set_xlabel("probe x (m) / name")
+        ax.set_ylabel("mean speed over two-way stage (m/s)")
+        ax.set_title("probe speed along the flow")
+        ax.legend()
+        p = os.path.join(plot_dir, "probe_speed_along_flow.png")
+        fig.savefig(p, dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        written.append(p)
+
+        fig, ax = plt.subplots(figsize=(max(7, 0.6 * len(names) * len(steps)), 4))
+        idx = np.arange(len(names))
+        w = 0.8 / len(steps)
+        for j, s in enumerate(steps):
+            if s["probe_mean"] is not None:
+                ax.errorbar(idx + (j - (len(steps) - 1) / 2) * w, s["probe_mean"],
+                            yerr=s["probe_std"], fmt="o", capsize=3, label=f"step {s['k']}")
+        ax.set_xticks(idx)
+        ax.set_xticklabels(names, rotation=45)
+        ax.set_ylabel("speed mean ± std (m/s)")
+        ax.set_title("probe mean speed and fluctuation per flow step")
+        ax.legend()
+        p = os.path.join(plot_dir, "probe_stats.png")
+        fig.savefig(p, dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        written.append(p)
+    return written
+
+
+# ---------------------------------------------------------------------------------------------
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("run_dir")
+    ap.add_argument("--grid", type=float, default=0.005, help="scan grid spacing in m (default 0.005)")
+    ap.add_argument("--thresholds", default="0.25,0.5,1.0",
+                    help="displacement thresholds in Dn50, comma-separated (default 0.25,0.5,1.0)")
+    ap.add_argument("--floor", default="auto",
+                    help="height (m) of the bare ground for height differences where only one scan "
+                         "has a stone: a number, 'auto' (lowest ball bottom of all scans) or 'nan'")
+    ap.add_argument("--no-plots", action="store_true")
+    try:
+        args = ap.parse_args(argv)
+    except SystemExit as e:
+        return 1 if e.code else 0
+    try:
+        thresholds = [float(t) for t in args.thresholds.split(",") if t.strip()]
+        if not thresholds or args.grid <= 0:
+            raise ValueError
+    except ValueError:
+        sys.stderr.write("flume_report: --thresholds must be comma-separated numbers, --grid > 0\n")
+        return 1
+
+    results = os.path.join(args.run_dir, "results.h5")
+    try:
+        snaps, ends, scans, series, probes = read_run(results)
+        dx = args.grid
+        x0, y0, nx, ny = scan_grid(scans, dx)
+        if args.floor == "auto":
+            floor = min(float((s["ball_position"][:, 2] - s["ball_radius"]).min())
+                        for s in scans if len(s["ball_radius"]))
+        elif args.floor == "nan":
+            floor = None
+        else:
+            floor = float(args.floor)
+    except InputError as e:
+        sys.stderr.write(f"flume_report: {e}\n")
+        return 2
+    except ValueError:
+        sys.stderr.write("flume_report: --floor must be a number, 'auto' or 'nan'\n")
+        return 1
+
+    maps = [height_map(s["ball_position"], s["ball_radius"], x0, y0, dx, nx, ny) for s in scans]
+    steps = []
+    for k in range(1, len(scans)):
+        prev, cur = scans[k - 1], scans[k]
+        ids, disp, unmatched = displacement(prev, cur)
+        dn50 = float(np.median(cur["diameter"]))
+        mag = np.linalg.norm(disp, axis=1)
+        counts = np.array([int((mag > th * dn50).sum()) for th in thresholds], dtype=np.int64)
+        ps = probe_stats(series, probes, prev["time"], cur["time"])
+        steps.append({
+            "k": k, "time": cur["time"], "prev_time": prev["time"], "snapshot": cur["name"],
+            "prev_snapshot": prev["name"], "height_map": maps[k],
+            "height_difference": height_difference(maps[k], maps[k - 1], floor),
+            "ids": ids, "disp": disp, "unmatched": unmatched, "dn50": dn50, "counts": counts,
+            "probe_mean": None if ps is None else ps[0], "probe_std": None if ps is None else ps[1],
+            "probe_samples": 0 if ps is None else ps[2]})
+
+    out = os.path.join(args.run_dir, "analysis.h5")
+    tmp = out + ".tmp"
+    try:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["format"] = "armorflow-flume-analysis"
+            f.attrs["format_version"] = 1
+            f.attrs["source"] = "results.h5"
+            f.attrs["floor"] = np.nan if floor is None else floor
+            write_ds(f, "initial/height_map", maps[0], "m", x0=x0, y0=y0, dx=dx,
+                     snapshot=scans[0]["name"], time=scans[0]["time"],
+                     layout="[ny, nx]; row j is y0 + j dx, column i is x0 + i dx; NaN: no stone")
+            for s in steps:
+                g = f.create_group(f"steps/{s['k']}")
+                g.attrs.update({"time": s["time"], "snapshot": s["snapshot"],
+                                "previous_time": s["prev_time"], "previous_snapshot": s["prev_snapshot"]})
+                write_ds(g, "height_map", s["height_map"], "m", x0=x0, y0=y0, dx=dx,
+                         layout="[ny, nx]; row j is y0 + j dx, column i is x0 + i dx; NaN: no stone")
+                write_ds(g, "height_difference", s["height_difference"], "mm", x0=x0, y0=y0, dx=dx,
+                         floor=np.nan if floor is None else floor,
+                         meaning="this scan minus the previous; erosion < 0, deposition > 0")
+                write_ds(g, "displacement", s["disp"].reshape(-1, 3), "m",
+                         meaning="position in this scan minus position in the previous, per id")
+                write_ds(g, "id", s["ids"].astype(np.uint64), "1", unmatched=s["unmatched"])
+                write_ds(g, "displaced_counts", s["counts"], "1",
+                         thresholds=np.array(thresholds), thresholds_unit="Dn50", dn50=s["dn50"],
+                         meaning="stones with |displacement| > threshold x Dn50")
+                if s["probe_mean"] is not None:
+                    write_ds(g, "probe_mean", s["probe_mean"], "m/s", samples=s["probe_samples"],
+                             meaning="mean speed over the two-way stage of this flow step")
+                    write_ds(g, "probe_std", s["probe_std"], "m/s", samples=s["probe_samples"],
+                             meaning="standard deviation of speed (fluctuation) over the two-way stage")
+                    names = np.array([n.encode() for n in probes["names"]])
+                    write_ds(g, "names", names, "1", meaning="probe names, order of probe_mean")
+        os.replace(tmp, out)
+        written = [] if args.no_plots else make_plots(os.path.join(args.run_dir, "plots"), steps,
+                                                      probes, (x0, y0, dx, nx, ny), thresholds)
+    except OSError as e:
+        sys.stderr.write(f"flume_report: cannot write output in {args.run_dir}: {e}\n")
+        return 7
+
+    print(f"flume_report: {len(steps)} flow step(s), grid {nx} x {ny} at {dx * 1000:g} mm -> {out}")
+    for s in steps:
+        c = ", ".join(f">{t:g}Dn50: {n}" for t, n in zip(thresholds, s["counts"]))
+        print(f"  step {s['k']} (t = {s['time']:.4g} s): displaced {c}")
+    for p in written:
+        print(f"  plot {p}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,282 @@
+#!/usr/bin/python3
+"""Consistency check of scripts/flume_report.py on a synthetic results.h5.
+
+    check_flume_report.py PATH/TO/flume_report.py
+
+Scene: spheres of radius R resting on the plane z = 0 (one stone is a clump of two balls).
+Two flow steps. In step 1 stone 13 moves by a known vector V; in step 2 nothing moves.
+An intermediate settle snapshot puts stone 13 somewhere else, so that using any but the last
+settle snapshot of a step is detected. Probe speeds during the two-way stages are base ± a
+(mean base, population std a); all other stages carry 99 m/s, so leaking them is detected.
+Prints 'N passed, M failed'; exit status 1 on any failure.
+"""
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+import h5py
+import numpy as np
+
+SCRIPT = sys.argv[1] if len(sys.argv) > 1 else os.path.join(
+    os.path.dirname(__file__), "..", "..", "scripts", "flume_report.py")
+DX = 0.005
+R = 0.055                     # ball radius (m); stone diameter 0.11 m ~ the flume's Dn50 0.109 m
+D = 2 * R
+V = np.array([0.060, -0.035, 0.015])  # imposed displacement: horizontal part on the 5 mm lattice
+
+passed, failed = 0, 0
+
+
+def check(cond, what):
+    global passed, failed
+    if cond:
+        passed += 1
+        print(f"PASS {what}")
+    else:
+        failed += 1
+        print(f"FAIL {what}")
+
+
+# stones: id -> list of ball centres (balls of radius R)
+STONES0 = {
+    10: [(0.1013, 0.1021, R)],
+    11: [(0.3007, 0.1017, R), (0.3457, 0.1017, R)],   # a clump of two overlapping balls
+    12: [(0.1009, 0.3031, R)],
+    13: [(0.3011, 0.3023, R)],                         # the one that moves
+}
+
+
+def moved(stones, sid, v):
+    out = {k: [tuple(c) for c in b] for k, b in stones.items()}
+    out[sid] = [tuple(np.array(c) + v) for c in stones[sid]]
+    return out
+
+
+STONES1 = moved(STONES0, 13, V)
+STONES_MID = moved(STONES0, 13, np.array([0.5, 0.5, 0.0]))   # a transient position mid-settle
+
+
+def write_dem(g, stones, order):
+    ids = list(order)
+    bp, br, bb = [], [], []
+    for i, sid in enumerate(ids):
+        for c in stones[sid]:
+            bp.append(c)
+            br.append(R)
+            bb.append(i)
+    pos = np.array([np.mean(stones[s], axis=0) for s in ids])
+
+    def ds(name, data, unit):
+        d = g.create_dataset(name, data=data)
+        d.attrs["unit"] = unit
+    ds("id", np.array(ids, dtype=np.uint64), "1")
+    ds("position", pos, "m")
+    ds("diameter", np.full(len(ids), D), "m")
+    ds("volume", np.array([len(stones[s]) * 4 / 3 * np.pi * R ** 3 for s in ids]), "m^3")
+    ds("ball_position", np.array(bp, dtype=float), "m")
+    ds("ball_radius", np.array(br), "m")
+    ds("ball_body", np.array(bb, dtype=np.uint64), "1")
+
+
+# coupling steps: time 0.1 k, stages
+STAGES = [1, 1, 2, 2, 3, 3, 3, 3, 4, 4, 2, 3, 3, 3, 3, 4, 4]
+TIMES = 0.1 * np.arange(1, len(STAGES) + 1)
+# snapshots: (series index, stone state)
+SNAPS = [(0, STONES0), (3, STONES0), (5, STONES0), (8, STONES_MID), (9, STONES1),
+         (10, STONES1), (12, STONES1), (16, STONES1)]
+NAMES = ["030-080", "070-040", "110-020"]
+PX = np.array([0.30, 0.70, 1.10])
+BASE = {1: np.array([1.0, 1.4, 1.9]), 2: np.array([1.6, 2.0, 2.5])}
+AMP = {1: np.array([0.10, 0.20, 0.05]), 2: np.array([0.30, 0.01, 0.15])}
+
+
+def probe_velocity():
+    t = np.append(TIMES, TIMES[-1] + 0.1)            # the coupler writes one sample more
+    vel = np.zeros((len(t), 3, 3))
+    rng = np.random.default_rng(5)
+    count = {1: 0, 2: 0}
+    for n in range(len(t)):
+        if n < len(STAGES) and STAGES[n] == 3:
+            step = 1 if n < 10 else 2
+            sign = 1 if count[step] % 2 == 0 else -1
+            count[step] += 1
+            speed = BASE[step] + sign * AMP[step]
+        else:
+            speed = np.full(3, 99.0)
+        dirs = rng.normal(size=(3, 3))
+        dirs /= np.linalg.norm(dirs, axis=1)[:, None]
+        vel[n] = dirs * speed[:, None]
+    return t, vel
+
+
+def build(path):
+    with h5py.File(path, "w") as f:
+        f.attrs["format"] = "armorflow-results"
+        f.attrs["format_version"] = 1
+        s = f.create_group("series")
+        s.create_dataset("time", data=TIMES).attrs["unit"] = "s"
+        s.create_dataset("stage", data=np.array(STAGES, dtype=float)).attrs["unit"] = "1"
+        p = f.create_group("probes")
+        p.attrs["names"] = ",".join(NAMES).encode()
+        t, vel = probe_velocity()
+        p.create_dataset("time", data=t).attrs["unit"] = "s"
+        p.create_dataset("velocity", data=vel).attrs["unit"] = "m/s"
+        p.create_dataset("position", data=np.c_[PX, [0.1, 0.1, 0.1], [0.8, 0.4, 0.2]]).attrs["unit"] = "m"
+        for n, (i, stones) in enumerate(SNAPS):
+            g = f.create_group(f"snapshots/{n:06d}")
+            g.attrs["time"] = np.array([TIMES[i]])
+            g.attrs["step"] = np.array([i + 1])
+            g.attrs["stage"] = np.array([STAGES[i]])
+            order = sorted(stones) if n % 2 == 0 else sorted(stones, reverse=True)  # shuffled ids
+            write_dem(g.create_group("dem"), stones, order)
+
+
+def analytic_map(stones, x0, y0, nx, ny):
+    """Brute force over all balls and all grid points (independent of the tool's windowing)."""
+    xs = x0 + DX * np.arange(nx)
+    ys = y0 + DX * np.arange(ny)
+    best = np.full((ny, nx), np.nan)
+    for balls in stones.values():
+        for cx, cy, cz in balls:
+            d2 = (xs[None, :] - cx) ** 2 + (ys[:, None] - cy) ** 2
+            z = np.where(d2 < R * R, cz + np.sqrt(np.clip(R * R - d2, 0, None)), np.nan)
+            best = np.fmax(best, z)
+    return best
+
+
+def run(args):
+    return subprocess.run(["/usr/bin/python3", SCRIPT] + args, capture_output=True, text=True)
+
+
+def main():
+    tmp = tempfile.mkdtemp(prefix="flume-report-")
+    res = os.path.join(tmp, "results.h5")
+    build(res)
+    digest = hashlib.sha256(open(res, "rb").read()).hexdigest()
+
+    r = run([tmp, "--grid", str(DX), "--thresholds", "0.25,0.5,1.0", "--floor", "0"])
+    print(r.stdout, r.stderr)
+    check(r.returncode == 0, f"flume_report exits 0 (got {r.returncode})")
+    check(hashlib.sha256(open(res, "rb").read()).hexdigest() == digest, "results.h5 unchanged")
+    ana = os.path.join(tmp, "analysis.h5")
+    check(os.path.isfile(ana), "analysis.h5 written")
+    if not os.path.isfile(ana):
+        return
+
+    with h5py.File(ana, "r") as f:
+        # every dataset has a unit
+        missing = []
+        f.visititems(lambda n, o: missing.append(n) if isinstance(o, h5py.Dataset)
+                     and "unit" not in o.attrs else None)
+        check(not missing, f"every dataset has a 'unit' attribute (missing: {missing})")
+        check(sorted(f["steps"].keys()) == ["1", "2"], f"two flow steps (got {sorted(f['steps'])})")
+
+        h1 = f["steps/1/height_map"]
+        x0, y0, dx = (float(h1.attrs[k]) for k in ("x0", "y0", "dx"))
+        ny, nx = h1.shape
+        check(abs(dx - DX) < 1e-15 and h1.attrs["unit"] in ("m", b"m"), "height_map attrs dx = 0.005, unit m")
+        allb = np.array([c for st in (STONES0, STONES1) for b in st.values() for c in b])
+        check(x0 <= allb[:, 0].min() - R and x0 + (nx - 1) * dx >= allb[:, 0].max() + R
+              and y0 <= allb[:, 1].min() - R and y0 + (ny - 1) * dx >= allb[:, 1].max() + R,
+              "scan grid covers every ball of both scans")
+
+        # 1. height maps: pointwise the analytic sphere caps at the grid points; NaN where no ball
+        for key, stones in (("initial/height_map", STONES0), ("steps/1/height_map", STONES1),
+                            ("steps/2/height_map", STONES1)):
+            h = f[key][()]
+            a = analytic_map(stones, x0, y0, nx, ny)
+            same_nan = np.array_equal(np.isnan(h), np.isnan(a))
+            err = np.nanmax(np.abs(h - a)) if same_nan else np.inf
+            check(same_nan and err < 1e-12, f"{key} = analytic caps at grid points (max err {err:.1e} m)")
+        # ... and within the grid resolution of the true surface: each ball's apex is seen within
+        # the cap drop over half a cell diagonal, R - sqrt(R^2 - dx^2/2), and never above the apex
+        h = f["steps/1/height_map"][()]
+        xs, ys = x0 + dx * np.arange(nx), y0 + dx * np.arange(ny)
+        ok = True
+        for b in STONES1.values():
+            for cx, cy, cz in b:
+                win = h[np.ix_(np.abs(ys - cy) < R, np.abs(xs - cx) < R)]
+                top = np.nanmax(win)
+                ok &= cz + np.sqrt(R * R - dx * dx / 2) - 1e-12 <= top <= cz + R + 1e-12
+        check(ok, "each ball apex found within the grid resolution (drop <= R - sqrt(R^2 - dx^2/2))")
+
+        # 2. height difference: integral = change of the volume under the visible top surface
+        diff = f["steps/1/height_difference"]
+        check(diff.attrs["unit"] in ("mm", b"mm"), "height_difference unit mm")
+        vol = np.nansum(diff[()]) / 1000.0 * dx * dx
+        expected = np.pi * R * R * V[2]
+        # The horizontal part of V is a whole number of cells, so old and new footprints hold the
+        # same lattice points and every covered point rises by exactly V_z: the sum is N dx^2 V_z.
+        # N dx^2 differs from pi R^2 by at most the area of the band of cells cut by the rim,
+        # |N dx^2 - pi R^2| <= 2 pi R * sqrt(2) dx (cells within half a diagonal of the circle).
+        tol = V[2] * 2 * np.pi * R * np.sqrt(2) * dx
+        check(abs(vol - expected) <= tol,
+              f"sum(diff) dx^2 = {vol:.4e} m^3 vs pi R^2 Vz = {expected:.4e} (tol {tol:.1e}, "
+              f"{100 * tol / expected:.0f} %: one rim band of cells)")
+        # the cancellation argument itself: the sum is exactly (lattice points under stone 13) dx^2 Vz
+        (cx, cy, _), = STONES0[13]
+        xs, ys = x0 + dx * np.arange(nx), y0 + dx * np.arange(ny)
+        n_pts = int(((xs[None, :] - cx) ** 2 + (ys[:, None] - cy) ** 2 < R * R).sum())
+        check(abs(vol - n_pts * dx * dx * V[2]) <= 1e-9 * expected,
+              f"sum(diff) dx^2 = N dx^2 Vz with N = {n_pts} lattice points under the stone (1e-9 rel.)")
+        d = diff[()]
+        check(np.nanmin(d) < 0 and np.nanmax(d) > 0, "step 1 shows erosion (<0) and deposition (>0)")
+        d2 = f["steps/2/height_difference"][()]
+        check(np.nanmax(np.abs(d2)) == 0.0, "step 2 (no motion): height difference is zero")
+
+        # 3. displacements and counts
+        ids = f["steps/1/id"][()]
+        disp = f["steps/1/displacement"][()]
+        check(f["steps/1/displacement"].attrs["unit"] in ("m", b"m") and disp.shape == (4, 3),
+              "displacement [n, 3] in m")
+        k13 = list(ids).index(13)
+        check(np.max(np.abs(disp[k13] - V)) < 1e-12, f"stone 13 displacement {disp[k13]} = {V} (1e-12)")
+        others = np.delete(disp, k13, axis=0)
+        check(np.max(np.abs(others)) < 1e-12, "other stones not displaced (1e-12)")
+        c = f["steps/1/displaced_counts"]
+        # |V| = 0.0711 m; Dn50 = 0.11 m: > 0.0275 yes, > 0.055 yes, > 0.11 no
+        check(list(c[()]) == [1, 1, 0] and list(c.attrs["thresholds"]) == [0.25, 0.5, 1.0],
+              f"step 1 counts {list(c[()])} == [1, 1, 0] with thresholds attr")
+        check(list(f["steps/2/displaced_counts"][()]) == [0, 0, 0], "step 2 counts == [0, 0, 0]")
+
+        # 4. probes
+        for k in (1, 2):
+            m, s = f[f"steps/{k}/probe_mean"][()], f[f"steps/{k}/probe_std"][()]
+            names = [n.decode() if isinstance(n, bytes) else n for n in f[f"steps/{k}/names"][()]]
+            check(np.allclose(m, BASE[k], atol=1e-12) and np.allclose(s, AMP[k], atol=1e-12)
+                  and names == NAMES and f[f"steps/{k}/probe_mean"].attrs["unit"] in ("m/s", b"m/s"),
+                  f"step {k} probe mean {m} / std {s} over the two-way stage only")
+
+    # 5. plots
+    for p in ("probe_speed_along_flow.png", "height_difference_step01.png",
+              "height_difference_step02.png", "displaced_counts.png", "probe_stats.png"):
+        fp = os.path.join(tmp, "plots", p)
+        okp = os.path.isfile(fp) and open(fp, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+        check(okp, f"plot {p} is a PNG")
+
+    # 6. errors: missing file, no snapshots
+    empty = tempfile.mkdtemp(prefix="flume-report-empty-")
+    r = run([empty])
+    check(r.returncode == 2 and "results.h5" in r.stderr, f"missing results.h5: exit 2, named ({r.stderr.strip()})")
+    with h5py.File(os.path.join(empty, "results.h5"), "w") as f:
+        f.create_group("series")
+    r = run([empty])
+    check(r.returncode == 2 and "results.h5" in r.stderr and "snapshots" in r.stderr,
+          f"no snapshots: exit 2, named ({r.stderr.strip()})")
+    if failed == 0:
+        shutil.rmtree(tmp, ignore_errors=True)
+    shutil.rmtree(empty, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    try:
+        main()
+    except Exception as e:  # a crash is a failure, not a pass
+        import traceback
+        traceback.print_exc()
+        failed += 1
+    print(f"{passed} passed, {failed} failed")
+    sys.exit(1 if failed else 0)
