@@ -11,6 +11,9 @@
 # LIGGGHTS: a copy of shared/peers/dem/ run by its run.sh (IDLE_WAIT=0, MAX_TRIES=1; its figure is
 # LIGGGHTS's own "Loop time" of each 5000-step phase-2 run).
 # Printed: median loop time of the repeats, particle-steps/s (N * steps / s), and ours / LIGGGHTS.
+# Ours runs with OMP_WAIT_POLICY=passive (override by setting it): on a shared, oversubscribed host
+# spinning OpenMP threads steal the core from the thread everyone waits for (measured: 2 threads
+# 59 s → 9.5 s per 1000 steps under a load of 4). LIGGGHTS runs pure MPI (OMP_NUM_THREADS=1).
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
 ROOT=$(cd "$HERE/../.." && pwd)
@@ -32,7 +35,7 @@ median() { sort -g | awk '{a[NR]=$1} END{ if (NR%2) print a[(NR+1)/2]; else prin
 # ours: RESULT <case> threads=T rep=R balls=N steps=S seconds=X ...
 ours() {  # $1 = case name, rest = extra args
   local name=$1; shift
-  OMP_PROC_BIND=false "$BENCH" --settle "$NSETTLE" --timed "$NTIMED" --reps "$NREP" --threads "1 2" \
+  OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-passive} OMP_PROC_BIND=false "$BENCH" --settle "$NSETTLE" --timed "$NTIMED" --reps "$NREP" --threads "1 2" \
       --state "$STATE_DIR/$name-$NSETTLE.state" "$@" \
       | tee "$WORK/$name.txt" >&2
   for t in 1 2; do
