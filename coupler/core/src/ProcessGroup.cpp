@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <thread>
 
@@ -46,6 +47,9 @@ std::size_t ProcessGroup::launch(const std::string& name, const std::vector<std:
     if (::getppid() != parent) ::_exit(127);
     ::dup2(fd, STDOUT_FILENO);
     ::dup2(fd, STDERR_FILENO);
+    // Services share two cores with the coupler: OpenMP threads must yield while waiting
+    // (spinning made 2 DEM threads 6x slower under load, bench/dem/README.md), unless set.
+    ::setenv("OMP_WAIT_POLICY", "passive", 0);
     const int devnull = ::open("/dev/null", O_RDONLY);
     if (devnull >= 0) ::dup2(devnull, STDIN_FILENO);
     ::execvp(args[0], args.data());
