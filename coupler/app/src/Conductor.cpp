@@ -143,7 +143,7 @@ void Group::handshake() {
   dem_->send(h, 0, s_.startTime);
   h.expectedRole = Role::Cfd;
   cfd_->send(h, 0, s_.startTime);
-  auto replies = awaitAll({dem_.get(), cfd_.get()}, "HelloReply");
+  auto replies = awaitAll({dem_.get(), cfd_.get()});
   const Role expected[2] = {Role::Dem, Role::Cfd};
   PeerLink* peers[2] = {dem_.get(), cfd_.get()};
   for (int i = 0; i < 2; ++i) {
@@ -173,7 +173,7 @@ void Group::handshake() {
   dem_->send(setup, 0, s_.startTime);
   setup.solverConfigYaml = s_.cfdYaml;
   cfd_->send(setup, 0, s_.startTime);
-  replies = awaitAll({dem_.get(), cfd_.get()}, "SetupReply");
+  replies = awaitAll({dem_.get(), cfd_.get()});
   for (int i = 0; i < 2; ++i) {
     auto* r = std::get_if<SetupReply>(&replies[static_cast<std::size_t>(i)].body);
     if (!r)
@@ -203,7 +203,11 @@ void Group::agreeTimeSteps() {
                static_cast<std::uint32_t>(ts_.substeps)};
   dem_->send(msg, 0, t_);
   cfd_->send(msg, 0, t_);
-  awaitAll({dem_.get(), cfd_.get()}, "Ack");
+  const auto acks = awaitAll({dem_.get(), cfd_.get()});
+  for (std::size_t i = 0; i < acks.size(); ++i)
+    if (!std::holds_alternative<Ack>(acks[i].body))
+      throw peerError(std::string("protocol order violated by ") + (i == 0 ? "dem_service" : "cfd_service") +
+                      ": expected Ack, received " + kindName(acks[i].body));
 }
 
 void Group::checkClock(const PeerLink& p, double reached, double target) const {
@@ -263,13 +267,13 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
     // particles; then the DEM advances under those forces.
     auto t0 = Clock::now();
     cfd_->send(std::move(toCfd), step_, t_);
-    cfdReply(awaitAll({cfd_.get()}, "AdvanceReply")[0]);
+    cfdReply(awaitAll({cfd_.get()})[0]);
     cfdSeconds_ += since(t0);
     toDem.forces = std::move(*forces_);
     forces_.reset();
     t0 = Clock::now();
     dem_->send(std::move(toDem), step_, t_);
-    demReply(awaitAll({dem_.get()}, "AdvanceReply")[0]);
+    demReply(awaitAll({dem_.get()})[0]);
     demSeconds_ += since(t0);
   } else {
     if (coupled) {  // parallel: forces of the previous step
@@ -280,19 +284,19 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
       // The frozen flow comes from the CFD's reply to the first one-way request.
       const auto t0 = Clock::now();
       cfd_->send(toCfd, step_, t_);
-      cfdReply(awaitAll({cfd_.get()}, "AdvanceReply")[0]);
+      cfdReply(awaitAll({cfd_.get()})[0]);
       cfdSeconds_ += since(t0);
       if (!lastCfd_.flow) throw peerError("cfd_service sent no flow field for the one-way stage");
       toDem.flow = std::move(lastCfd_.flow);
       const auto t1 = Clock::now();
       dem_->send(toDem, step_, t_);
-      demReply(awaitAll({dem_.get()}, "AdvanceReply")[0]);
+      demReply(awaitAll({dem_.get()})[0]);
       demSeconds_ += since(t1);
     } else {
       const auto t0 = Clock::now();
       cfd_->send(toCfd, step_, t_);
       dem_->send(toDem, step_, t_);
-      auto r = awaitAll({dem_.get(), cfd_.get()}, "AdvanceReply");
+      auto r = awaitAll({dem_.get(), cfd_.get()});
       const double dt = since(t0);
       demReply(std::move(r[0]));
       cfdReply(std::move(r[1]));

@@ -21,8 +21,7 @@ double secondsSince(std::chrono::steady_clock::time_point t) {
 PeerLink::PeerLink(zmq::context_t& ctx, PeerOptions opt)
     : opt_(std::move(opt)),
       channel_(ctx, opt_.endpoint, Channel::Mode::Connect, channelOptions(opt_)),
-      lastHeard_(std::chrono::steady_clock::now()),
-      waitingSince_(lastHeard_) {}
+      lastHeard_(std::chrono::steady_clock::now()) {}
 
 void PeerLink::send(Body body, std::uint64_t step, double time) {
   Message m;
@@ -33,7 +32,6 @@ void PeerLink::send(Body body, std::uint64_t step, double time) {
   channel_.send(std::move(m));
   lastSent_ = std::chrono::steady_clock::now();
   if (!isPing) {
-    waitingSince_ = lastSent_;
     if (!awaiting_) lastHeard_ = lastSent_;  // the silence clock starts with the request
     awaiting_ = true;
   }
@@ -65,6 +63,9 @@ void PeerLink::checkAlive() {
 }
 
 std::optional<Message> PeerLink::poll(std::chrono::milliseconds timeout) {
+  // The stop flag first: a peer that always answers at once must not hide a Ctrl-C.
+  if (opt_.stop && opt_.stop->load())
+    throw Error(ExitCode::Interrupted, "interrupted (SIGINT/SIGTERM) while waiting for " + opt_.name);
   auto m = channel_.receive(timeout);
   if (m) {
     lastHeard_ = std::chrono::steady_clock::now();
@@ -81,8 +82,7 @@ std::optional<Message> PeerLink::poll(std::chrono::milliseconds timeout) {
   return std::nullopt;
 }
 
-Message PeerLink::awaitAny(const char* expected) {
-  (void)expected;
+Message PeerLink::awaitAny() {
   while (true) {
     if (auto m = poll(std::chrono::milliseconds(50))) return std::move(*m);
   }
@@ -93,7 +93,7 @@ Error PeerLink::unexpected(const char* expected, const Message& m) const {
                    ", received " + kindName(m.body));
 }
 
-std::vector<Message> awaitAll(const std::vector<PeerLink*>& peers, const char* expected) {
+std::vector<Message> awaitAll(const std::vector<PeerLink*>& peers) {
   std::vector<std::optional<Message>> got(peers.size());
   std::size_t remaining = peers.size();
   while (remaining > 0) {
@@ -108,7 +108,6 @@ std::vector<Message> awaitAll(const std::vector<PeerLink*>& peers, const char* e
       }
     }
   }
-  (void)expected;
   std::vector<Message> out;
   for (auto& g : got) out.push_back(std::move(*g));
   return out;

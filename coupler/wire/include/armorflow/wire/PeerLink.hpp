@@ -37,7 +37,7 @@ class PeerLink {
   // both, an Error message from the peer is rethrown with its code.
   template <class T>
   T await(const char* expected) {
-    Message m = awaitAny(expected);
+    Message m = awaitAny();
     if (auto* p = std::get_if<T>(&m.body)) {
       lastHeader_ = m.header;
       return std::move(*p);
@@ -61,23 +61,23 @@ class PeerLink {
   const PeerOptions& options() const { return opt_; }
   Channel& channel() { return channel_; }
   void setGrid(const GridSpec& g) { channel_.setGrid(g); }
-  bool waitingForFirstReply() const { return !gotFirst_; }
   // Seconds spent encoding, sending, receiving and decoding on the coupler's side.
   double codecSeconds() const { return channel_.codecSeconds(); }
 
  private:
-  Message awaitAny(const char* expected);
+  Message awaitAny();
   armorflow::Error unexpected(const char* expected, const Message& m) const;
   PeerOptions opt_;
   Channel channel_;
-  std::chrono::steady_clock::time_point lastHeard_, waitingSince_;
+  std::chrono::steady_clock::time_point lastHeard_;
   Header lastHeader_;
   bool gotFirst_ = false;
   bool awaiting_ = false;
   std::chrono::steady_clock::time_point lastSent_;
 };
 
-// Waits until every listed peer has delivered one reply (in any order); returns them in order.
-std::vector<Message> awaitAll(const std::vector<PeerLink*>& peers, const char* expected);
+// Waits until every listed peer has delivered one reply (in any order); returns them in the
+// order of `peers`. The caller checks each reply's kind.
+std::vector<Message> awaitAll(const std::vector<PeerLink*>& peers);
 
 }  // namespace armorflow::wire
