@@ -10,6 +10,7 @@
 
 #include "armorflow/common/Error.hpp"
 #include "armorflow/common/Log.hpp"
+#include "armorflow/dem/PorosityGeometry.hpp"
 #include "armorflow/dem/PorosityMethod.hpp"
 #include "armorflow/dem/PorositySmoothing.hpp"
 
@@ -193,15 +194,7 @@ std::vector<double> ownedBallVolumes(const PorosityBalls& balls, double samplesP
             const double half = std::sqrt(r * r - d2);
             const double a = c.x() - half, e = c.x() + half;
             pieces.clear();
-            for (std::size_t o : earlier) {
-              const Eigen::Vector3d& co = balls.centre[o];
-              const double ro = balls.radius[o];
-              const double od2 = (y - co.y()) * (y - co.y()) + (z - co.z()) * (z - co.z());
-              if (od2 >= ro * ro) continue;
-              const double oh = std::sqrt(ro * ro - od2);
-              const double p = std::max(a, co.x() - oh), pq = std::min(e, co.x() + oh);
-              if (pq > p) pieces.emplace_back(p, pq);
-            }
+            chordOverlapPieces(y, z, a, e, earlier, balls.centre, balls.radius, pieces);
             shared += coveredLength(pieces);
           }
         }

@@ -124,3 +124,22 @@ double sphereSphereOverlapVolume(double r1, double r2, double d) {
 }
 
 }  // namespace armorflow::dem
+
+namespace armorflow::dem {
+
+void chordOverlapPieces(double y, double z, double a, double e,
+                        const std::vector<std::size_t>& others,
+                        std::span<const Eigen::Vector3d> centres, std::span<const double> radii,
+                        std::vector<std::pair<double, double>>& pieces) {
+  for (std::size_t o : others) {
+    const Eigen::Vector3d& co = centres[o];
+    const double ro = radii[o];
+    const double od2 = (y - co.y()) * (y - co.y()) + (z - co.z()) * (z - co.z());
+    if (od2 >= ro * ro) continue;
+    const double oh = std::sqrt(ro * ro - od2);
+    const double p = std::max(a, co.x() - oh), q = std::min(e, co.x() + oh);
+    if (q > p) pieces.emplace_back(p, q);
+  }
+}
+
+}  // namespace armorflow::dem

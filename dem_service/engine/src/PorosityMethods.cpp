@@ -161,15 +161,7 @@ class VolumeMethod final : public PorosityMethod {
           const double half = std::sqrt(r * r - d2);
           const double a = c.x() - half, e = c.x() + half;
           pieces.clear();
-          for (std::size_t o : earlier) {
-            const Eigen::Vector3d& co = balls.centre[o];
-            const double ro = balls.radius[o];
-            const double od2 = (y - co.y()) * (y - co.y()) + (z - co.z()) * (z - co.z());
-            if (od2 >= ro * ro) continue;
-            const double oh = std::sqrt(ro * ro - od2);
-            const double p = std::max(a, co.x() - oh), q = std::min(e, co.x() + oh);
-            if (q > p) pieces.emplace_back(p, q);
-          }
+          chordOverlapPieces(y, z, a, e, earlier, balls.centre, balls.radius, pieces);
           if (pieces.empty()) continue;
           std::sort(pieces.begin(), pieces.end());
           const double area = hy * hz;

@@ -1,4 +1,7 @@
 #pragma once
+#include <vector>
+#include <utility>
+#include <span>
 // Closed-form volumes used by the porosity methods: sphere ∩ axis-aligned box, spherical cap,
 // lens of two spheres. Plain functions of plain values (lengths in m, volumes in m³).
 //
@@ -30,5 +33,13 @@ double sphereCapVolume(double radius, double distance);
 // "Sphere–Sphere Intersection", MathWorld: π (r1+r2−d)² (d² + 2d r2 − 3r2² + 2d r1 + 6 r1 r2 −
 // 3r1²) / (12 d).
 double sphereSphereOverlapVolume(double r1, double r2, double d);
+
+// On the line parallel to x through (y, z), the parts of the chord [a, e] of one ball that lie
+// inside the balls `others` (centres, radii indexed by `others`); appended to `pieces` (unsorted,
+// possibly overlapping). Used by the line sampling of intra-clump overlaps.
+void chordOverlapPieces(double y, double z, double a, double e,
+                        const std::vector<std::size_t>& others,
+                        std::span<const Eigen::Vector3d> centres, std::span<const double> radii,
+                        std::vector<std::pair<double, double>>& pieces);
 
 }  // namespace armorflow::dem
