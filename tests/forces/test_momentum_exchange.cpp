@@ -1,6 +1,7 @@
 // Reaction on the fluid: momentum conservation of the exchange to round-off, for both stencils.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "armorflow/common/Error.hpp"
@@ -138,4 +139,31 @@ TEST(Interpolation, MatchesPorosityMethods) {
   EXPECT_THROW(interpolationForPorosityMethod("voronoi"), Error);
   EXPECT_EQ(interpolationMethodFromString("trilinear"), InterpolationMethod::Trilinear);
   EXPECT_THROW(interpolationMethodFromString("cubic"), Error);
+}
+
+// Sauter-mean diameter per cell, d32 = sum V / sum (V/d): two spheres of 0.1 m and 0.2 m in one
+// cell give (1 + 8) / (1/0.1 + 8/0.2) = 0.18 m; a third of 0.05 m alone in another cell gives
+// 0.05 m; cells without a centre take the d32 of all three, (9 + 0.125) / (50 + 2.5) = 0.173810 m
+// (volumes in units of pi/6 * 0.1^3).
+TEST(MomentumExchange, SauterDiameterPerCell) {
+  GridSpec g;
+  g.counts = {3, 1, 1};
+  g.spacing = Vec3(1.0, 1.0, 1.0);
+  auto sphere = [](double d, Vec3 x) {
+    ParticleState p;
+    p.position = x;
+    p.diameter = d;
+    p.volume = M_PI / 6.0 * d * d * d;
+    return p;
+  };
+  const std::vector<ParticleState> ps{sphere(0.1, Vec3(0.5, 0.5, 0.5)),
+                                      sphere(0.2, Vec3(0.6, 0.4, 0.5)),
+                                      sphere(0.05, Vec3(1.5, 0.5, 0.5)),
+                                      sphere(0.3, Vec3(7.0, 0.5, 0.5))};  // outside: ignored
+  const auto d = sauterDiameterOnGrid(g, ps);
+  ASSERT_EQ(d.size(), 3u);
+  EXPECT_NEAR(d[0], 0.18, 1e-14);
+  EXPECT_NEAR(d[1], 0.05, 1e-14);
+  EXPECT_NEAR(d[2], 9.125 / 52.5, 1e-14);
+  EXPECT_EQ(sauterDiameterOnGrid(g, {}), std::vector<double>(3, 0.0));
 }

@@ -89,6 +89,7 @@ ForceData CfdService::couple(const ParticleData& p, double dt) {
   forces_->compute(field, ps, solver_->time(), dt, out);
   solver_->setParticleMomentumSource(
       fluid::momentumSourceOnGrid(setup_.grid, ps, out, forces_->settings().interpolation));
+  solver_->setParticleDiameter(fluid::sauterDiameterOnGrid(setup_.grid, ps));
   ForceData f;
   f.id = p.id;
   for (const auto& x : out) {

@@ -64,7 +64,7 @@ struct Layout {
 
 enum FaceType : std::uint8_t { Unknown = 0, Fixed = 1, OutletP = 2, Outflow = 3 };
 
-constexpr std::uint32_t kSaveVersion = 2;  // 2: + k, eps (version 1 still read)
+constexpr std::uint32_t kSaveVersion = 3;  // 2: + k, eps; 3: + particle diameters (1, 2 read)
 constexpr char kMagic[8] = {'A', 'F', 'C', 'F', 'D', 'S', 'T', '1'};
 
 }  // namespace
@@ -89,6 +89,8 @@ struct FlowSolver::Impl {
   std::array<std::vector<std::uint8_t>, 3> ftype, solidInt;
   // Cell fields (Lc layout).
   std::vector<double> p, eps, epsOld, epsTarget, nuEff, nut, kTurb, grainD, Kres, wallDist, strain;
+  // Per cell, m: Sauter-mean diameter of the DEM particles (porous k-epsilon terms only).
+  std::vector<double> partD;
   // k-epsilon (cell fields, Lc layout): kTurb is k; dissip is eps (m^2/s^3); old values of the
   // time step; coefficients of the cell-centred scalar transport.
   std::vector<double> dissip, kOld, dissOld, tAp, tB, prodK, epsWall, srcPk, srcPe;
@@ -190,7 +192,8 @@ FlowSolver::Impl::Impl(const CfdSettings& s, const GridSpec& gr) : set(s), grid(
     solidInt[static_cast<std::size_t>(d)].assign(sz, 0);
   }
   for (auto* v :
-       {&p, &eps, &epsOld, &epsTarget, &nuEff, &nut, &kTurb, &grainD, &Kres, &wallDist, &strain})
+       {&p, &eps, &epsOld, &epsTarget, &nuEff, &nut, &kTurb, &grainD, &partD, &Kres, &wallDist,
+        &strain})
     v->assign(Lc.size, 0.0);
   if (keps) {
     for (auto* v : {&dissip, &kOld, &dissOld, &tAp, &tB, &prodK, &epsWall, &srcPk, &srcPe})
@@ -902,9 +905,11 @@ void FlowSolver::Impl::solveKEpsilon(double dt) {
         } else {
           prodK[q] = nut[q] * strain[q] * strain[q];
         }
-        if (grainD[q] > 0.0 && eps[q] < 1.0) {
+        // Grain diameter: a porous zone's, else the DEM particles' in this cell.
+        const double D = grainD[q] > 0.0 ? grainD[q] : partD[q];
+        if (D > 0.0 && eps[q] < 1.0) {
           const double ud = eps[q] * (uc - solidVel[q]).norm();  // Darcian speed
-          const KEpsilonPair lim = porousTurbulenceLimit(eps[q], ud, grainD[q]);
+          const KEpsilonPair lim = porousTurbulenceLimit(eps[q], ud, D);
           srcPk[q] = lim.eps;
           srcPe[q] = lim.k > 0.0 ? c2 * lim.eps * lim.eps / lim.k : 0.0;
         }
@@ -1714,6 +1719,23 @@ void FlowSolver::setGrainDiameter(const std::vector<double>& d) {
       }
 }
 
+void FlowSolver::setParticleDiameter(const std::vector<double>& d) {
+  Impl& m = *impl_;
+  const auto& n = m.grid.counts;
+  if (d.size() != m.grid.cellCount())
+    throw numericalError(fmt() << "setParticleDiameter: got " << d.size() << " values, expected "
+                               << m.grid.cellCount());
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i) {
+        const double v = d[m.gidx(i, j, k)];
+        if (!(v >= 0.0) || !std::isfinite(v))
+          m.numericalFailure("particleDiameter", i, j, k,
+                             fmt() << "value " << v << " m, expected >= 0");
+        m.partD[static_cast<std::size_t>(m.Lc.idx(i, j, k))] = v;
+      }
+}
+
 void FlowSolver::setParticleMomentumSource(const std::vector<Vec3>& s) {
   Impl& m = *impl_;
   if (s.size() != m.grid.cellCount())
@@ -2053,6 +2075,7 @@ void FlowSolver::save(std::ostream& o) const {
     for (int d = 0; d < 3; ++d) cs[3 * i + static_cast<std::size_t>(d)] = m.cellSource[i][d];
   putVec(o, sv);
   putVec(o, cs);
+  putVec(o, m.partD);  // version 3
   // Version 2: the transported turbulence (k, eps) and whether it was initialised.
   put(o, static_cast<std::uint8_t>(m.turbInit ? 1 : 0));
   putVec(o, m.kTurb);
@@ -2068,8 +2091,8 @@ void FlowSolver::restore(std::istream& in) {
     throw ioError("CFD checkpoint: not an ArmorFlow CFD state (bad magic)");
   std::uint32_t ver = 0;
   get(in, ver);
-  if (ver != kSaveVersion && ver != 1)
-    throw ioError(fmt() << "CFD checkpoint: version " << ver << ", this build reads version "
+  if (ver < 1 || ver > kSaveVersion)
+    throw ioError(fmt() << "CFD checkpoint: version " << ver << ", this build reads versions 1 to "
                         << kSaveVersion);
   for (int d = 0; d < 3; ++d) {
     std::int32_t c = 0;
@@ -2105,6 +2128,10 @@ void FlowSolver::restore(std::istream& in) {
   std::vector<double> sv(3 * m.solidVel.size()), cs(3 * m.cellSource.size());
   getVec(in, sv, "solid velocity");
   getVec(in, cs, "cell momentum source");
+  if (ver >= 3)
+    getVec(in, m.partD, "particle diameter");
+  else
+    std::fill(m.partD.begin(), m.partD.end(), 0.0);
   if (ver >= 2) {
     std::uint8_t ti = 0;
     get(in, ti);

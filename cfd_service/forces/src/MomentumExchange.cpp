@@ -41,4 +41,25 @@ std::vector<Vec3> momentumSourceOnGrid(const GridSpec& grid,
   return source;
 }
 
+std::vector<double> sauterDiameterOnGrid(const GridSpec& grid,
+                                         const std::vector<ParticleState>& particles) {
+  std::vector<double> vol(grid.cellCount(), 0.0), vOverD(grid.cellCount(), 0.0);
+  double allV = 0.0, allVOverD = 0.0;
+  for (const auto& p : particles) {
+    if (!(p.diameter > 0.0) || !(p.volume > 0.0)) continue;
+    const auto c = grid.cellOf(p.position);
+    if (!c) continue;
+    const std::size_t q = grid.index((*c)[0], (*c)[1], (*c)[2]);
+    vol[q] += p.volume;
+    vOverD[q] += p.volume / p.diameter;
+    allV += p.volume;
+    allVOverD += p.volume / p.diameter;
+  }
+  const double all = allVOverD > 0.0 ? allV / allVOverD : 0.0;
+  std::vector<double> d(grid.cellCount(), all);
+  for (std::size_t q = 0; q < d.size(); ++q)
+    if (vOverD[q] > 0.0) d[q] = vol[q] / vOverD[q];
+  return d;
+}
+
 }  // namespace armorflow::fluid

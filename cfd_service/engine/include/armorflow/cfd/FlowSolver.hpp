@@ -63,6 +63,10 @@ class FlowSolver {
   void setPorosity(const std::vector<double>& eps, const std::vector<Vec3>& solidVelocity);
   // Per cell, m: grain diameter of the Ergun resistance (0 = no resistance in that cell).
   void setGrainDiameter(const std::vector<double>& d);
+  // Per cell, m: diameter of the DEM particles in the cell (Sauter mean), used only by the porous
+  // k-epsilon terms where no porous zone sets a grain diameter (no Ergun resistance: the
+  // particles' drag enters through setParticleMomentumSource). 0 = no particles.
+  void setParticleDiameter(const std::vector<double>& d);
   // Per cell, N: force on the fluid (minus the sum of the particle fluid forces in the cell).
   void setParticleMomentumSource(const std::vector<Vec3>& forceOnFluidPerCell);
   // N: total of the source as entered into the momentum equations (equals the given sum unless a

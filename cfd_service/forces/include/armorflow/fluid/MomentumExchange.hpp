@@ -31,4 +31,12 @@ std::vector<Vec3> momentumSourceOnGrid(const GridSpec& grid,
                                        InterpolationMethod method,
                                        MomentumSourceStats* stats = nullptr);
 
+// Per cell, m: Sauter-mean diameter d32 = sum V / sum (V / d) (= 6 sum V / sum A for spheres of
+// volume-equivalent diameter d) of the particles whose centre lies in the cell; cells without a
+// particle centre take the d32 of all particles in the grid (a cell touched only by the edge of
+// a stone), and 0 when there are none. Feeds the porous terms of the k-epsilon model
+// (cfd::FlowSolver::setParticleDiameter).
+std::vector<double> sauterDiameterOnGrid(const GridSpec& grid,
+                                         const std::vector<ParticleState>& particles);
+
 }  // namespace armorflow::fluid
