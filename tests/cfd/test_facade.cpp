@@ -202,3 +202,56 @@ TEST(Config, DefaultsValidAndBadValuesNamed) {
   config::validateOrThrow(cross, schema);
   EXPECT_THROW(readCfdSettings(config::Config(cross, schema)), Error);
 }
+
+// A ramped prism (the revetment core with ramps, docs/revetment.md): the blocked cells are
+// exactly the cells whose centre lies in the section scaled by s(x) about (y, z) = (0, 0), with
+// s rising 0 -> 1 over rampUpstream and falling 1 -> 0 over rampDownstream; ramps longer than
+// the prism are refused naming the key and the values.
+TEST(Obstacles, RampedPrismBlocksTheScaledSection) {
+  config::Schema schema;
+  declareCfdConfig(schema);
+  const auto doc = config::Document::fromString(
+      "obstacles:\n  prisms:\n    - {xMin: 0.0, xMax: 2.0, rampUpstream: 0.5, rampDownstream: 1.0,"
+      " yz: [0, 0, 0.8, 0, 0, 0.5]}\n",
+      "ramp.yaml");
+  config::validateOrThrow(doc, schema);
+  const CfdSettings s = readCfdSettings(config::Config(doc, schema));
+  ASSERT_EQ(s.prisms.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.prisms[0].scaleAt(0.25), 0.5);
+  EXPECT_DOUBLE_EQ(s.prisms[0].scaleAt(0.75), 1.0);
+  EXPECT_DOUBLE_EQ(s.prisms[0].scaleAt(1.75), 0.25);
+  EXPECT_DOUBLE_EQ(s.prisms[0].scaleAt(2.5), 0.0);
+  GridSpec g;
+  g.origin = Vec3(-0.5, 0.0, 0.0);
+  g.counts = {30, 10, 10};
+  g.spacing = Vec3(0.1, 0.1, 0.06);
+  FlowSolver f(s, g);
+  const auto mask = f.solidMask();
+  int blocked = 0, expected = 0;
+  for (int k = 0; k < g.counts[2]; ++k)
+    for (int j = 0; j < g.counts[1]; ++j)
+      for (int i = 0; i < g.counts[0]; ++i) {
+        const Vec3 c = g.cellCentre(i, j, k);
+        const double sc = s.prisms[0].scaleAt(c.x());
+        // Inside the right triangle with legs 0.8 sc (y) and 0.5 sc (z).
+        const bool in = sc > 0 && c.y() / (0.8 * sc) + c.z() / (0.5 * sc) <= 1.0;
+        expected += in;
+        blocked += mask[g.index(i, j, k)];
+        EXPECT_EQ(mask[g.index(i, j, k)] != 0, in) << i << " " << j << " " << k;
+      }
+  EXPECT_GT(expected, 40);
+  EXPECT_EQ(blocked, expected);
+  const auto bad = config::Document::fromString(
+      "obstacles:\n  prisms:\n    - {xMin: 0.0, xMax: 1.0, rampUpstream: 0.6, rampDownstream: 0.6,"
+      " yz: [0, 0, 0.8, 0, 0, 0.5]}\n",
+      "badramp.yaml");
+  try {
+    readCfdSettings(config::Config(bad, schema));
+    FAIL() << "expected a config error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::Config);
+    const std::string m = e.what();
+    EXPECT_NE(m.find("rampUpstream 0.6 m"), std::string::npos) << m;
+    EXPECT_NE(m.find("ramps no longer than the prism"), std::string::npos) << m;
+  }
+}

@@ -134,6 +134,10 @@ void declareCfdConfig(config::Schema& s) {
   config::Schema prism;
   prism.number("xMin", std::nullopt, -1e6, 1e6, "m", "start of the extrusion along x");
   prism.number("xMax", std::nullopt, -1e6, 1e6, "m", "end of the extrusion along x");
+  prism.number("rampUpstream", 0.0, 0.0, 1e6, "m",
+               "section scaled about (y, z) = (0, 0) from 0 at xMin to 1 over this length");
+  prism.number("rampDownstream", 0.0, 0.0, 1e6, "m",
+               "section scaled from 1 to 0 at xMax over this length");
   prism.numberList("yz", std::nullopt, -1e6, 1e6, 6, 6, "m",
                    "triangle corners y1, z1, y2, z2, y3, z3 of the cross-section");
   s.list("obstacles.prisms", prism, 0, 10000,
@@ -228,6 +232,13 @@ CfdSettings readCfdSettings(const config::Config& c) {
                         ": obstacles.prisms[].yz must be 6 numbers y1, z1, y2, z2, y3, z3 (m)");
     for (std::size_t k = 0; k < 3; ++k)
       p.yz[k] = {yz[2 * k].as<double>(), yz[2 * k + 1].as<double>()};
+    p.rampUpstream = it["rampUpstream"] ? config::itemNumber(it, "rampUpstream") : 0.0;
+    p.rampDownstream = it["rampDownstream"] ? config::itemNumber(it, "rampDownstream") : 0.0;
+    if (p.xMax <= p.xMin || p.rampUpstream + p.rampDownstream > p.xMax - p.xMin + 1e-12)
+      throw configError(fmt() << c.where("obstacles.prisms") << ": obstacles.prisms[] xMin "
+                              << p.xMin << " m, xMax " << p.xMax << " m, rampUpstream "
+                              << p.rampUpstream << " m, rampDownstream " << p.rampDownstream
+                              << " m: expected xMax > xMin and the ramps no longer than the prism");
     s.prisms.push_back(p);
   }
   for (const auto& it : c.listItems("porousZones")) {

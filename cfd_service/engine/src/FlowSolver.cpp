@@ -233,13 +233,15 @@ void FlowSolver::Impl::buildGeometry() {
         for (const auto& bx : set.boxes)
           if ((c.array() >= bx.min.array()).all() && (c.array() <= bx.max.array()).all()) s = true;
         for (const auto& pr : set.prisms) {
-          if (c.x() < pr.xMin || c.x() > pr.xMax) continue;
-          // Point in triangle (y, z) by signs of the edge cross products.
+          const double sc = pr.scaleAt(c.x());
+          if (sc <= 0.0) continue;
+          // Point in the triangle scaled by sc about (0, 0), by signs of the edge cross products.
           const auto& P = pr.yz;
           auto cross = [&](int a, int bb) {
             const auto& pa = P[static_cast<std::size_t>(a)];
             const auto& pb = P[static_cast<std::size_t>(bb)];
-            return (pb[0] - pa[0]) * (c.z() - pa[1]) - (pb[1] - pa[1]) * (c.y() - pa[0]);
+            return sc * (pb[0] - pa[0]) * (c.z() - sc * pa[1]) -
+                   sc * (pb[1] - pa[1]) * (c.y() - sc * pa[0]);
           };
           const double c0 = cross(0, 1), c1 = cross(1, 2), c2 = cross(2, 0);
           if ((c0 >= 0 && c1 >= 0 && c2 >= 0) || (c0 <= 0 && c1 <= 0 && c2 <= 0)) s = true;

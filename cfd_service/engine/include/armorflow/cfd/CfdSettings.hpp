@@ -1,6 +1,7 @@
 #pragma once
 // Plain settings of the CFD engine (filled from the "cfd." config section by readCfdSettings, or
 // directly by tests). Units SI throughout; see docs/cfd.md for the meaning of every field.
+#include <algorithm>
 #include <array>
 #include <string>
 #include <vector>
@@ -49,9 +50,21 @@ struct ObstacleBox {
   Vec3 min{0.0, 0.0, 0.0}, max{0.0, 0.0, 0.0};  // m
 };
 // A triangle in the (y, z) plane extruded along x from xMin to xMax (the rigid core of a slope).
+// Ramps: over rampUpstream from xMin (rampDownstream up to xMax) the section is scaled about
+// (y, z) = (0, 0), the wall-bottom corner, linearly from 0 to 1, as the DEM revetment builder's
+// ramps (docs/revetment.md), so the flow section narrows and widens along the reach.
 struct ObstaclePrism {
   double xMin = 0.0, xMax = 0.0;              // m
   std::array<std::array<double, 2>, 3> yz{};  // m, the three corners (y, z)
+  double rampUpstream = 0.0, rampDownstream = 0.0;  // m
+  // Section scale at x: 0 outside [xMin, xMax], rising/falling linearly over the ramps, else 1.
+  double scaleAt(double x) const {
+    if (x < xMin || x > xMax) return 0.0;
+    double s = 1.0;
+    if (rampUpstream > 0.0) s = std::min(s, (x - xMin) / rampUpstream);
+    if (rampDownstream > 0.0) s = std::min(s, (xMax - x) / rampDownstream);
+    return s;
+  }
 };
 // A fixed porous block with Darcy-Forchheimer (Ergun) resistance.
 struct PorousZone {
