@@ -12,6 +12,7 @@ endif()
 option(ARMORFLOW_WERROR "Treat warnings as errors (CI)" OFF)
 option(ARMORFLOW_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(ARMORFLOW_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(ARMORFLOW_BUILD_FUZZ "libFuzzer harnesses in bench/fuzz (clang only; instruments every target)" OFF)
 # The project's shared folder (reference data, peer inputs) sits beside the repository; a clone
 # elsewhere falls back to the copy of the reference tables in tests/data/shared.
 if(EXISTS "${PROJECT_SOURCE_DIR}/../shared/reference")
@@ -24,6 +25,9 @@ set(ARMORFLOW_SHARED_DIR "${_shared_default}" CACHE PATH
 
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(ArmorFlowWarnings)
+if(ARMORFLOW_BUILD_FUZZ)
+  include(ArmorFlowFuzz)  # clang check, -fsanitize=fuzzer-no-link,address,undefined for every target
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
@@ -60,4 +64,7 @@ if(ARMORFLOW_BUILD_TESTS)
 endif()
 if(ARMORFLOW_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(ARMORFLOW_BUILD_FUZZ)
+  add_subdirectory(bench/fuzz)
 endif()

@@ -3,6 +3,7 @@
 add_library(armorflow_wire
   src/Codec.cpp
   src/Channel.cpp
+  src/MessageLimit.cpp
   src/ServiceLoop.cpp
   src/PeerLink.cpp
   src/ServiceMain.cpp)

@@ -151,3 +151,28 @@ TEST(Config, RemovingAKeyKeepsEveryOtherDefault) {
   ASSERT_EQ(issues.size(), 1u);
   EXPECT_NE(issues[0].message.find("not accepted here: set elsewhere"), std::string::npos);
 }
+
+TEST(Config, KeyThatIsNotANameIsAnIssueNotACrash) {
+  // Found by bench/fuzz (fuzz_config): a sequence or map used as a key ("{[1, 2]: x}", or a tag
+  // that swallows the ':' as in "{a: 1,!yz: [..]}") threw yaml-cpp's TypedBadConversion out of
+  // validation, so `armorflow check` died with an internal error instead of exit code 2.
+  EXPECT_EQ(firstIssue(std::string(kGood) + "? [1, 2]\n: 3\n"),
+            "case.yaml:11: a key in the top level is '[1, 2]': expected a plain key name");
+  EXPECT_EQ(firstIssue("dem:\n  contact: {kn: 2.0e8, [3]: 1}\n"
+                       "grid:\n  spacing: [0.1, 0.1, 0.1]\nflow:\n  steps: [{velocity: 1, duration: 1}]\n"),
+            "case.yaml:2: a key in 'dem.contact' is '[3]': expected a plain key name");
+  // In a list item, with the same message through validateOrThrow (exit code 2).
+  const auto doc = Document::fromString(
+      "grid:\n  spacing: [0.1, 0.1, 0.1]\nflow:\n  steps:\n    - {velocity: 1, {a: 1}: 2, duration: 1}\n",
+      "case.yaml");
+  try {
+    validateOrThrow(doc, demoSchema());
+    FAIL() << "expected a refusal";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::Config);
+    EXPECT_NE(std::string(e.what()).find("case.yaml:5: a key in 'flow.steps[0]' is '{a: 1}': "
+                                         "expected a plain key name"),
+              std::string::npos)
+        << e.what();
+  }
+}

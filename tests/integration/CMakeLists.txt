@@ -13,3 +13,5 @@ foreach(t test_integration_stages test_integration_faults test_integration_confi
 endforeach()
 armorflow_add_test(NAME test_integration_swap SOURCES test_swap.cpp LABELS integration TIMEOUT 300)
 add_dependencies(test_integration_swap armorflow dem_service)
+armorflow_add_test(NAME test_integration_message_limits SOURCES test_message_limits.cpp LABELS integration TIMEOUT 300)
+add_dependencies(test_integration_message_limits armorflow dem_service cfd_service)

@@ -239,3 +239,67 @@ TEST(Codec, PackedRepeatedDoublesMatchRawValues) {
   for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::sin(static_cast<double>(i));
   EXPECT_EQ(decodePackedDoubles(encodePackedDoubles(v)), v);
 }
+
+// Regressions found while writing the fuzz harnesses (bench/fuzz, docs/fuzzing.md).
+namespace {
+// An OutputReply whose one array is declared with `shape` and carried by `frameBytes` bytes.
+std::vector<zmq::message_t> outputReplyWithShape(std::vector<std::uint64_t> shape,
+                                                 std::size_t frameBytes,
+                                                 armorflow::v1::DType dtype = armorflow::v1::DTYPE_FLOAT64) {
+  armorflow::v1::Envelope env;
+  env.mutable_header()->set_protocol_version(kProtocolVersion);
+  env.mutable_header()->set_sequence(1);
+  env.mutable_output_reply()->set_index(1);
+  auto* a = env.add_arrays();
+  a->set_name("out:velocity");
+  a->set_dtype(dtype);
+  for (auto s : shape) a->add_shape(s);
+  a->set_frame(1);
+  a->set_location("cell");
+  std::string s;
+  env.SerializeToString(&s);
+  std::vector<zmq::message_t> frames;
+  frames.emplace_back(s.data(), s.size());
+  frames.emplace_back(std::string(frameBytes, '\0'));
+  return frames;
+}
+}  // namespace
+
+TEST(Codec, ShapeWhoseByteSizeWrapsAroundIsRefused) {
+  // [1, 2^61 + 1] doubles: 8 * (2^61 + 1) bytes wraps to 8, so one double used to pass for an
+  // array of 2^61 + 1 values, and the coupler then wrote that shape from an 8-byte buffer.
+  auto frames = outputReplyWithShape({1, (1ULL << 61) + 1}, 8);
+  EXPECT_NE(decodeError(frames).find("array 'out:velocity' has shape [1, 2305843009213693953], "
+                                     "whose size in bytes does not fit in 64 bits"),
+            std::string::npos)
+      << decodeError(frames);
+  // The same through the row count of a particle array: 2^61 ids in an empty frame.
+  Message m;
+  m.body = Advance{Stage::TwoWay, 1, 1, false, particles(2), std::nullopt, std::nullopt};
+  auto adv = encode(m);
+  armorflow::v1::Envelope env;
+  ASSERT_TRUE(env.ParseFromArray(adv[0].data(), static_cast<int>(adv[0].size())));
+  for (auto& a : *env.mutable_arrays())
+    if (a.name() == "particle_id") {
+      a.set_shape(0, 1ULL << 61);
+      adv[a.frame()] = zmq::message_t(std::size_t{0});
+    }
+  std::string s;
+  env.SerializeToString(&s);
+  adv[0] = zmq::message_t(s.data(), s.size());
+  EXPECT_NE(decodeError(adv).find("array 'particle_id' has shape [2305843009213693952], whose size "
+                                  "in bytes does not fit in 64 bits"),
+            std::string::npos)
+      << decodeError(adv);
+}
+
+TEST(Codec, OutputArrayWithoutColumnsIsRefused) {
+  auto frames = outputReplyWithShape({5, 0}, 0);
+  EXPECT_NE(decodeError(frames).find("output array 'velocity' has shape [n, 0], expected at least "
+                                     "one column"),
+            std::string::npos)
+      << decodeError(frames);
+  // Two columns are fine.
+  auto ok = outputReplyWithShape({5, 2}, 80);
+  EXPECT_EQ(decodeError(ok), "");
+}

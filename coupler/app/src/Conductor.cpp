@@ -16,6 +16,7 @@
 #include "armorflow/coupling/ProcessGroup.hpp"
 #include "armorflow/coupling/RunOutput.hpp"
 #include "armorflow/coupling/TimeStepPlanner.hpp"
+#include "armorflow/wire/MessageLimit.hpp"
 #include "armorflow/wire/PeerLink.hpp"
 
 namespace armorflow::coupler {
@@ -42,14 +43,14 @@ std::string autoEndpoint(const std::string& runDir, const std::string& name) {
   return "ipc://" + p;
 }
 
-// Expected largest message: particle arrays (~15 doubles per particle) and cell arrays
-// (~11 doubles per cell), with generous headroom; oversized frames are refused by ZeroMQ
-// before they are allocated.
-std::int64_t messageLimit(const RunSettings& s, std::uint64_t particles) {
+// The largest frame accepted from a service (ZMQ_MAXMSGSIZE, fixed when the socket connects):
+// coupling.max_message_bytes, or derived from the grid and an assumed particle count (the DEM
+// reports its own only in SetupReply, and the hand-shake then compares). Launched services get
+// the same limit through ARMORFLOW_MAX_MESSAGE_BYTES. Oversized frames are refused by ZeroMQ
+// before they are allocated (wire/MessageLimit.hpp).
+std::int64_t messageLimit(const RunSettings& s) {
   if (s.maxMessageBytes > 0) return s.maxMessageBytes;
-  const double cells = static_cast<double>(s.grid.cellCount());
-  const double bytes = 8.0 * (3.0 * cells + 3.0 * static_cast<double>(std::max<std::uint64_t>(particles, 1000)) * 4.0);
-  return static_cast<std::int64_t>(std::max(64.0e6, 4.0 * bytes));
+  return frameLimit(s.grid.cellCount(), kAssumedParticles);
 }
 
 class Group {
@@ -104,7 +105,7 @@ PeerOptions Group::peerOptions(const coupling::ServiceSettings& svc, Role role,
   p.role = role;
   p.heartbeatTimeout = std::chrono::milliseconds(static_cast<long>(s_.heartbeatTimeout * 1000));
   p.connectTimeout = std::chrono::milliseconds(static_cast<long>(s_.startupTimeout * 1000));
-  p.maxMessageBytes = messageLimit(s_, 100000);
+  p.maxMessageBytes = messageLimit(s_);
   p.stop = o_.stop;
   if (launched) p.liveness = [this, childIndex] { return children_.deathOf(childIndex); };
   return p;
@@ -125,6 +126,7 @@ void Group::start() {
       argv.push_back("--listen");
       argv.push_back(svc.endpoint);
       const std::string logFile = (fs::path(o_.runDir) / "logs" / (svc.name + ".log")).string();
+      ::setenv("ARMORFLOW_MAX_MESSAGE_BYTES", std::to_string(messageLimit(s_)).c_str(), 1);
       index = children_.launch(svc.name, argv, logFile);
       log_.info("launched " + svc.name + " (pid " + std::to_string(children_.child(index).pid) +
                 ") on " + svc.endpoint + ", log " + logFile);
@@ -184,6 +186,14 @@ void Group::handshake() {
   dem_->setGrid(s_.grid);
   cfd_->setGrid(s_.grid);
   if (demSetup_.particleCount == 0) log_.warning("the DEM reports no particles");
+  const std::uint64_t frameNeed = expectedFrameBytes(s_.grid.cellCount(), demSetup_.particleCount);
+  if (frameNeed > static_cast<std::uint64_t>(messageLimit(s_)))
+    throw configError(fmt() << s_.file << ": the DEM reports " << demSetup_.particleCount
+                            << " particles; with " << s_.grid.cellCount()
+                            << " cells frames of up to " << frameNeed
+                            << " bytes are expected, above the limit of " << messageLimit(s_)
+                            << " bytes: set coupling.max_message_bytes to at least "
+                            << frameLimit(s_.grid.cellCount(), demSetup_.particleCount));
   log_.info(fmt() << "DEM: " << demSetup_.particleCount << " particles, stable step "
                   << demSetup_.stableTimeStep << " s; CFD: " << s_.grid.cellCount()
                   << " cells, stable step " << cfdSetup_.stableTimeStep << " s, "

@@ -475,7 +475,31 @@ void validateMap(const YAML::Node& node, const Schema& schema, const std::string
   std::function<void(const YAML::Node&, const std::string&)> walk = [&](const YAML::Node& n,
                                                                         const std::string& path) {
     for (auto it = n.begin(); it != n.end(); ++it) {
-      const std::string k = it->first.as<std::string>();
+      if (!it->first.IsScalar()) {  // e.g. "{[1, 2]: x}" or "? {a: 1}": not a key name
+        // (ostringstream: GCC 12 -Wrestrict false positive on string concatenation)
+        std::string section = prefix + path;
+        if (!section.empty() && section.back() == '.') section.pop_back();
+        std::string where = whereOf(prefix + path);  // "file[:line]", or the --set that made it
+        if (it->first.Mark().line >= 0 && where.rfind("--set", 0) != 0) {
+          const auto colon = where.rfind(':');
+          if (colon != std::string::npos &&
+              where.find_first_not_of("0123456789", colon + 1) == std::string::npos)
+            where.resize(colon);
+          std::ostringstream w;
+          w << where << ':' << it->first.Mark().line + 1;
+          where = w.str();
+        }
+        std::ostringstream msg;
+        msg << where << ": a key in ";
+        if (section.empty())
+          msg << "the top level";
+        else
+          msg << '\'' << section << '\'';
+        msg << " is '" << scalarText(it->first) << "': expected a plain key name";
+        issues.push_back({where, section, scalarText(it->first), msg.str()});
+        continue;
+      }
+      const std::string k = it->first.Scalar();
       const std::string p = path.empty() ? k : path + "." + k;
       if (declared.count(p)) {
         const KeySpec* s = schema.find(p);

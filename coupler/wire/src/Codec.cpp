@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <cstring>
 #include <functional>
+#include <limits>
 #include <sstream>
 
 #include "armorflow/common/Error.hpp"
@@ -242,6 +243,12 @@ class Reader {
       fail("array '" + name + "' has " + std::to_string(a->shape(0)) + " rows, expected " +
            std::to_string(rows));
     const std::size_t elem = t == pb::DTYPE_FLOAT64 || t == pb::DTYPE_UINT64 ? 8 : 1;
+    // The shape's byte size, refused when it does not fit in 64 bits: a wrapped product would
+    // let a tiny frame pass for a huge shape (and the shape travels on into the output).
+    const std::size_t maxBytes = std::numeric_limits<std::size_t>::max();
+    if (cols > maxBytes / elem || (cols > 0 && a->shape(0) > maxBytes / (cols * elem)))
+      fail("array '" + name + "' has shape " + shapeText(*a) +
+           ", whose size in bytes does not fit in 64 bits");
     const std::size_t want = a->shape(0) * cols * elem;
     if (frames_[a->frame()].size() != want)
       fail("array '" + name + "' frame has " + std::to_string(frames_[a->frame()].size()) +
@@ -629,6 +636,7 @@ Message decode(std::vector<zmq::message_t>& frames, const DecodeContext& ctx) {
         for (auto s : a.shape()) na.shape.push_back(s);
         const std::size_t cols = na.shape.size() > 1 ? na.shape[1] : 1;
         if (na.shape.size() > 2 || na.shape.empty()) r.fail("output array '" + na.name + "' must be 1-D or 2-D");
+        if (cols == 0) r.fail("output array '" + na.name + "' has shape [n, 0], expected at least one column");
         if (a.dtype() == pb::DTYPE_UINT64)
           na.ids = r.ids(a.name(), std::string::npos);
         else

@@ -6,6 +6,7 @@
 #include "armorflow/common/Error.hpp"
 #include "armorflow/common/Log.hpp"
 #include "armorflow/wire/Channel.hpp"
+#include "armorflow/wire/MessageLimit.hpp"
 
 namespace armorflow::wire {
 
@@ -48,6 +49,19 @@ bool accepted(ServiceState s, const Body& b) {
              std::holds_alternative<RestartRequest>(b) || std::holds_alternative<TimeStep>(b);
     default: return false;
   }
+}
+
+// ZMQ_MAXMSGSIZE was fixed at bind time; refuse a run whose frames would not fit it (rather than
+// dropping the connection in the middle of the run).
+void checkFrameLimit(const ServiceOptions& opt, std::uint64_t cells, std::uint64_t particles) {
+  const std::uint64_t need = expectedFrameBytes(cells, particles);
+  if (need > static_cast<std::uint64_t>(opt.maxMessageBytes))
+    throw Error(ExitCode::Config,
+                fmt() << opt.name << " accepts frames of at most " << opt.maxMessageBytes
+                      << " bytes (--max-message-bytes) but this run (" << cells << " cells, "
+                      << particles << " particles) may send frames of up to " << need
+                      << " bytes: start it with --max-message-bytes " << frameLimit(cells, particles)
+                      << " (the coupler passes coupling.max_message_bytes to the services it launches)");
 }
 
 }  // namespace
@@ -132,7 +146,9 @@ int runService(const ServiceOptions& opt, SolverHandler& handler) {
             if constexpr (std::is_same_v<T, Hello>) {
               reply.body = handler.hello(b);
             } else if constexpr (std::is_same_v<T, RunSetup>) {
-              reply.body = handler.setup(b);
+              SetupReply setup = handler.setup(b);
+              checkFrameLimit(opt, b.grid.cellCount(), setup.particleCount);
+              reply.body = std::move(setup);
               ch.setGrid(b.grid);
             } else if constexpr (std::is_same_v<T, TimeStep>) {
               handler.timeStep(b);

@@ -25,6 +25,11 @@ int serviceMain(int argc, char** argv, Role role, const std::string& name,
   app.add_option("--listen", opt.endpoint, "endpoint to bind: tcp://HOST:PORT or ipc://PATH")
       ->required();
   app.add_option("--idle-timeout", idle, "s: exit when the coupler sends nothing for this long");
+  app.add_option("--max-message-bytes", opt.maxMessageBytes,
+                 "largest frame accepted (ZMQ_MAXMSGSIZE), bytes; a coupler that launches the "
+                 "service sets it through the environment")
+      ->envname("ARMORFLOW_MAX_MESSAGE_BYTES")
+      ->check(CLI::Range(std::int64_t{1024}, std::int64_t{1} << 40));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,58 @@
+#pragma once
+// The byte layout of a fuzz input for the message decoder (fuzz_codec), shared with the seed
+// generator (fuzz_seeds) so that seeds are valid inputs:
+//
+//   byte 0        flags: bit 0 the decoder knows the run's grid (seedGrid() below);
+//                        bit 1 the finite check is off (as with DecodeContext::checkFinite);
+//                        bit 2 every frame starts at an odd address (the unaligned path)
+//   then frames   each a 4-byte little-endian length followed by that many bytes; a length past
+//                 the end of the input takes what is left. Frame 0 is the protobuf Envelope,
+//                 the others are the raw array frames its ArrayRefs point at.
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "armorflow/common/GridSpec.hpp"
+
+namespace armorflow::fuzz {
+
+enum Flags : std::uint8_t { kKnowsGrid = 1, kNoFiniteCheck = 2, kUnaligned = 4 };
+
+// The grid of the seeds: 4 x 3 x 2 cells of 0.1 m.
+inline GridSpec seedGrid() {
+  GridSpec g;
+  g.counts = {4, 3, 2};
+  g.spacing = Vec3(0.1, 0.1, 0.1);
+  return g;
+}
+
+// Splits `data` into frames as described above.
+inline std::vector<std::string> splitFrames(const std::uint8_t* data, std::size_t size) {
+  std::vector<std::string> frames;
+  std::size_t pos = 0;
+  while (pos < size) {
+    std::uint32_t len = 0;
+    for (std::size_t b = 0; b < 4; ++b)
+      len |= static_cast<std::uint32_t>(pos + b < size ? data[pos + b] : 0) << (8 * b);
+    pos = pos + 4 < size ? pos + 4 : size;
+    const std::size_t take = len < size - pos ? len : size - pos;
+    frames.emplace_back(reinterpret_cast<const char*>(data + pos), take);
+    pos += take;
+  }
+  if (frames.empty()) frames.emplace_back();
+  return frames;
+}
+
+// The inverse: flags byte plus length-prefixed frames.
+inline std::string joinFrames(std::uint8_t flags, const std::vector<std::string>& frames) {
+  std::string out(1, static_cast<char>(flags));
+  for (const auto& f : frames) {
+    const auto len = static_cast<std::uint32_t>(f.size());
+    for (int b = 0; b < 4; ++b) out += static_cast<char>((len >> (8 * b)) & 0xffu);
+    out += f;
+  }
+  return out;
+}
+
+}  // namespace armorflow::fuzz

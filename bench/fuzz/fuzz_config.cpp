@@ -1,0 +1,69 @@
+// libFuzzer harness: the config loader (coupler/common Config.hpp: YAML text and --set
+// overrides) and schema validation against the full run schema of coupler/core, engine sections
+// included (both variants: services.cfd.solver armorflow and external). The input is the
+// document text; NUL bytes separate it from --set overrides ("key=value") that follow. Loading
+// and validation must succeed or throw armorflow::Error with ExitCode::Config; a document without
+// issues must then read every declared key with its type. Anything else is a crash. The schemas
+// are built once (fuzz_run_settings covers readRunSettings() itself).
+#include <cstdint>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "armorflow/common/Config.hpp"
+#include "armorflow/common/Error.hpp"
+#include "armorflow/coupling/RunSettings.hpp"
+
+using namespace armorflow;
+
+namespace {
+void readEveryKey(const config::Config& c, const config::Schema& s) {
+  for (const auto& k : s.keys()) {
+    (void)c.has(k.key);
+    (void)c.where(k.key);
+    switch (k.type) {
+      case config::Type::Number: (void)c.number(k.key); break;
+      case config::Type::Integer: (void)c.integer(k.key); break;
+      case config::Type::Boolean: (void)c.boolean(k.key); break;
+      case config::Type::String:
+      case config::Type::Choice: (void)c.string(k.key); break;
+      case config::Type::Vector3: (void)c.vector3(k.key); break;
+      case config::Type::NumberList: (void)c.numberList(k.key); break;
+      case config::Type::List:
+        for (const auto& item : c.listItems(k.key))
+          for (const auto& f : k.item->keys())
+            if (f.type == config::Type::Number && item[f.key]) (void)config::itemNumber(item, f.key);
+        break;
+      case config::Type::Map: (void)c.node(k.key); break;
+    }
+  }
+}
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static const config::Schema armorflowCfd = coupling::runSchema("armorflow");
+  static const config::Schema externalCfd = coupling::runSchema("external");
+  std::vector<std::string> parts(1);
+  for (std::size_t i = 0; i < size; ++i) {
+    if (data[i] == 0)
+      parts.emplace_back();
+    else
+      parts.back() += static_cast<char>(data[i]);
+  }
+  const std::vector<std::string> overrides(parts.begin() + 1, parts.end());
+  try {
+    const auto doc = config::Document::fromString(parts[0], "fuzz.yaml", overrides);
+    (void)doc.dump();
+    const YAML::Node solver = doc.at("services.cfd.solver");
+    const bool external = solver && solver.IsScalar() && solver.Scalar() == "external";
+    const config::Schema& schema = external ? externalCfd : armorflowCfd;
+    const auto issues = config::validate(doc, schema);
+    for (const auto& i : issues)
+      if (i.message.empty()) std::abort();
+    if (issues.empty()) readEveryKey(config::Config(doc, schema), schema);
+    config::validateOrThrow(doc, schema);
+  } catch (const Error& e) {
+    if (e.code() != ExitCode::Config) std::abort();
+  }
+  return 0;
+}
