@@ -1,0 +1,102 @@
+# The seed paper's full-scale flume test (BAW Hamburg; ../shared/reference/README.md), slope 1:3.
+# Flume cross-section 1.47 m wide, water depth 1.30 m (the water surface as a rigid free-slip
+# lid). Coordinates: x along the flow (flume metres FM, x = 0 at the upstream end of the
+# revetment), y across from the left wall (the revetment's wall), z up from the bottom.
+#
+# Revetment (docs/revetment.md): rigid core with a berm 0.22 m high from the wall to y = 0.09 m,
+# then the 1:3 slope down to the toe at y = 0.75 m (the armor layer reaches the bottom at
+# y = 1.44 m, next to the right wall: the flatter slope takes the whole width); two-stone-thick armor layer (0.218 m = 2 Dn50)
+# of CP90/250 stones, density 2650 kg/m^3 (2300: --set dem.revetment.density=2300); ramps of
+# 0.5 m at both ends narrow and widen the flow section; 1.5 m of straight flume before and
+# after. The paper's calibrated linear contact model (mu 5.5, kn = ks = 1e8 N/m, beta 0.4).
+#
+# Flow schedule: the paper's four steps v ~ 1.0, 1.4, 1.7, 2.0 m/s, 40 s each, the flow stopped
+# and the stones left to settle between steps (the revetment is not rebuilt). v is the mean
+# velocity in the narrowed section over the revetment (the flume reached 1.5 m/s at most in the
+# free section, "more where obstructed"): the free section is 1.911 m^2, core and armor layer
+# block 0.32 m^2, so the inlet (free-section) bulk velocity is 0.83 v.
+# Run: armorflow run configs/flume/flume-1to3.yaml --out runs/flume-1to3
+# Plots: /usr/bin/python3 scripts/flume_report.py runs/flume-1to3   (docs/flume.md)
+run:
+  name: flume-1to3
+  progress_interval: 10
+
+grid:                       # CFD cells 0.10 x 0.0735 x 0.065 m (about 0.7-0.9 Dn50)
+  origin: [-1.5, 0.0, 0.0]
+  spacing: [0.10, 0.0735, 0.065]
+  counts: [55, 20, 20]
+
+fluid: {density: 1000, viscosity: 1.0e-3}
+gravity: [0, 0, -9.81]
+
+flow:
+  steps:                    # inlet bulk velocity = 0.83 x (1.0, 1.4, 1.7, 2.0) m/s
+    - {velocity: 0.83, duration: 40}
+    - {velocity: 1.16, duration: 40}
+    - {velocity: 1.41, duration: 40}
+    - {velocity: 1.66, duration: 40}
+  settle_duration: 1.0
+
+coupling:
+  preflow: {max_time: 10.0, min_time: 2.0, window: 1.0, residual_tolerance: 1.0e-4,
+            probe_change_tolerance: 5.0e-3}
+  one_way: {enabled: true, duration: 0.2}
+  scheme: staggered
+  forces:
+    drag: {law: di_felice}
+    interpolation: trilinear
+
+dem:
+  scenario: revetment
+  contact:                  # the seed paper's calibrated linear model
+    stone: {kn: 1.0e8, ks: 1.0e8, mu: 5.5, beta_n: 0.4, beta_s: 0.4}
+    wall: {kn: 1.0e8, ks: 1.0e8, mu: 5.5, beta_n: 0.4, beta_s: 0.4}
+  porosity:
+    method: exact
+    smoothing_length: 0.05
+  revetment:
+    length: 2.5
+    width: 1.47
+    slope: 3.0
+    crest_height: 0.22
+    toe_y: 0.75
+    ramp_upstream: 0.5
+    ramp_downstream: 0.5
+    density: 2650
+    balls_per_clump: 8
+    seed: 1
+
+cfd:
+  boundary:
+    xmin: {type: inlet}
+    xmax: {type: outlet}
+    ymin: {type: wall}
+    ymax: {type: wall}
+    zmin: {type: wall}
+    zmax: {type: free-slip}   # the water surface as a rigid lid
+  inlet: {profile: power}
+  porosity: {min: 0.1, maxRate: 2.0}
+  obstacles:
+    prisms:                   # the rigid core (berm + 1:3 slope), ramped as the DEM's core
+      - {xMin: 0.0, xMax: 2.5, rampUpstream: 0.5, rampDownstream: 0.5,
+         yz: [0.0, 0.0, 0.75, 0.0, 0.09, 0.22]}
+      - {xMin: 0.0, xMax: 2.5, rampUpstream: 0.5, rampDownstream: 0.5,
+         yz: [0.0, 0.0, 0.09, 0.22, 0.0, 0.22]}
+  probes:                     # "yyy-zzz" = cm from the left wall - cm above the bottom, at FM x
+    - {name: "030-100-FM-1.0", position: [-1.0, 0.30, 1.00]}
+    - {name: "070-060-FM-1.0", position: [-1.0, 0.70, 0.60]}
+    - {name: "100-040-FM-1.0", position: [-1.0, 1.00, 0.40]}
+    - {name: "030-100-FM+0.5", position: [0.5, 0.30, 1.00]}
+    - {name: "070-060-FM+0.5", position: [0.5, 0.70, 0.60]}
+    - {name: "100-040-FM+0.5", position: [0.5, 1.00, 0.40]}
+    - {name: "030-100-FM+1.25", position: [1.25, 0.30, 1.00]}
+    - {name: "070-060-FM+1.25", position: [1.25, 0.70, 0.60]}
+    - {name: "100-040-FM+1.25", position: [1.25, 1.00, 0.40]}
+    - {name: "120-080-FM+1.25", position: [1.25, 1.20, 0.80]}
+    - {name: "030-100-FM+2.0", position: [2.0, 0.30, 1.00]}
+    - {name: "070-060-FM+2.0", position: [2.0, 0.70, 0.60]}
+    - {name: "100-040-FM+2.0", position: [2.0, 1.00, 0.40]}
+    - {name: "070-060-FM+3.0", position: [3.0, 0.70, 0.60]}
+
+output:
+  interval: 1.0
