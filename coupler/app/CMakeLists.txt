@@ -1,6 +1,6 @@
 # The coupler: a runtime library (the stage runner over armorflow::wire) and the thin
 # `armorflow` command.
-add_library(armorflow_coupler_runtime src/Conductor.cpp)
+add_library(armorflow_coupler_runtime src/Conductor.cpp src/CouplerState.cpp)
 add_library(armorflow::coupler_runtime ALIAS armorflow_coupler_runtime)
 target_include_directories(armorflow_coupler_runtime PUBLIC include)
 target_link_libraries(armorflow_coupler_runtime

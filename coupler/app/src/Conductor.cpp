@@ -1,23 +1,29 @@
 #include "armorflow/coupler/Conductor.hpp"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <sstream>
 
 #include "armorflow/common/Error.hpp"
 #include "armorflow/common/Log.hpp"
+#include "armorflow/coupling/CheckpointStore.hpp"
+#include "armorflow/coupling/DurableFile.hpp"
 #include "armorflow/coupling/PreflowMonitor.hpp"
 #include "armorflow/coupling/ProcessGroup.hpp"
 #include "armorflow/coupling/RunOutput.hpp"
 #include "armorflow/coupling/TimeStepPlanner.hpp"
 #include "armorflow/wire/MessageLimit.hpp"
 #include "armorflow/wire/PeerLink.hpp"
+#include "CouplerState.hpp"
 
 namespace armorflow::coupler {
 namespace fs = std::filesystem;
@@ -56,14 +62,30 @@ std::int64_t messageLimit(const RunSettings& s) {
 class Group {
  public:
   Group(const RunSettings& s, const config::Document& doc, const RunOptions& o)
-      : s_(s), doc_(doc), o_(o), log_("coupler") {}
+      : s_(s), doc_(doc), o_(o), log_("coupler") {
+    // Test hook (docs/checkpoint.md): the coupler kills itself (SIGKILL) at the start of this
+    // coupling step, as a deterministic stand-in for a crash.
+    if (const char* k = std::getenv("ARMORFLOW_TEST_KILL_AT_STEP"); k && *k)
+      killAtStep_ = std::strtoull(k, nullptr, 10);
+  }
   RunSummary run();
 
  private:
   void start();
   void handshake();
   void agreeTimeSteps();
-  void runFlowStep(std::size_t k);
+  // The schedule (docs/checkpoint.md): a cursor over flow steps and their phases, advanced one
+  // coupling step (or one phase change) at a time; checkpoints are taken between two calls.
+  void runSchedule();
+  void advanceSchedule();
+  void enterPhase(Phase p);
+  void checkpointIfDue();
+  void writeCheckpoint();
+  void restartServices(const coupling::LoadedCheckpoint& ck);
+  CouplerState capture() const;
+  void apply(const CouplerState& st);
+  void writeRunningStatus() const;
+  std::string lastCheckpointText() const;
   // One coupling step of `stage` to `target`: requests to the CFD and DEM per the scheme.
   void step(Stage stage, double target, double inlet, bool newStage);
   void checkClock(const PeerLink& p, double reached, double target) const;
@@ -95,6 +117,18 @@ class Group {
   double plannedEnd_ = 0;
   Stage stage_ = Stage::Unspecified;
   double inlet_ = 0;
+  // Schedule cursor and checkpoints.
+  struct Cursor {
+    std::size_t flowStep = 0;
+    Phase phase = Phase::PreFlow;
+    double phaseStart = 0;  // s
+    long phaseSteps = 0;    // coupling steps done in this phase
+  } cur_;
+  std::optional<coupling::PreflowMonitor> monitor_;
+  std::unique_ptr<coupling::CheckpointStore> store_;
+  double nextCheckpoint_ = 0;
+  std::optional<CouplerState> resumeFrom_;
+  std::optional<std::uint64_t> killAtStep_;  // test hook ARMORFLOW_TEST_KILL_AT_STEP
 };
 
 PeerOptions Group::peerOptions(const coupling::ServiceSettings& svc, Role role,
@@ -113,9 +147,18 @@ PeerOptions Group::peerOptions(const coupling::ServiceSettings& svc, Role role,
 
 void Group::start() {
   fs::create_directories(fs::path(o_.runDir) / "logs");
-  {
+  if (!resumeFrom_) {
     std::ofstream cfg(fs::path(o_.runDir) / "config.yaml");
     cfg << "# resolved configuration of this run (source: " << s_.file << ")\n" << doc_.dump();
+  } else {
+    // A resumed run keeps the interrupted run's service logs: logs/NAME.log -> logs/NAME.N.log.
+    for (const auto* svc : {&s_.dem, &s_.cfd}) {
+      const fs::path log = fs::path(o_.runDir) / "logs" / (svc->name + ".log");
+      if (!fs::exists(log)) continue;
+      int n = 1;
+      while (fs::exists(fs::path(o_.runDir) / "logs" / (svc->name + "." + std::to_string(n) + ".log"))) ++n;
+      fs::rename(log, fs::path(o_.runDir) / "logs" / (svc->name + "." + std::to_string(n) + ".log"));
+    }
   }
   auto prepare = [&](coupling::ServiceSettings svc, Role role) {
     if (svc.endpoint == "auto") svc.endpoint = autoEndpoint(o_.runDir, role == Role::Dem ? "dem" : "cfd");
@@ -137,7 +180,15 @@ void Group::start() {
   };
   dem_ = prepare(s_.dem, Role::Dem);
   cfd_ = prepare(s_.cfd, Role::Cfd);
-  out_ = std::make_unique<coupling::RunOutput>(o_.runDir, s_.name, s_.grid, doc_.dump());
+  if (resumeFrom_)
+    out_ = std::make_unique<coupling::RunOutput>(o_.runDir, s_.grid, resumeFrom_->output);
+  else
+    out_ = std::make_unique<coupling::RunOutput>(o_.runDir, s_.name, s_.grid, doc_.dump());
+  if (s_.checkpointInterval > 0 || resumeFrom_) {
+    store_ = std::make_unique<coupling::CheckpointStore>((fs::path(o_.runDir) / "checkpoints").string(),
+                                                         static_cast<std::size_t>(s_.checkpointKeep));
+    if (resumeFrom_) store_->dropAfter(resumeFrom_->step);
+  }
 }
 
 void Group::handshake() {
@@ -228,6 +279,7 @@ void Group::checkClock(const PeerLink& p, double reached, double target) const {
 }
 
 void Group::step(Stage stage, double target, double inlet, bool newStage) {
+  if (killAtStep_ && step_ + 1 == *killAtStep_) ::raise(SIGKILL);  // test hook
   stage_ = stage;
   inlet_ = inlet;
   ++step_;
@@ -347,6 +399,7 @@ void Group::output(bool force) {
   out_->writeSnapshot(t_, step_, static_cast<int>(stage_), demArrays, cfdArrays);
   ++outputIndex_;
   while (nextOutput_ <= t_ + 1e-12) nextOutput_ += std::max(s_.outputInterval, 1e-12);
+  writeRunningStatus();
 }
 
 void Group::progress(const char* stage, bool force) {
@@ -366,47 +419,217 @@ void Group::progress(const char* stage, bool force) {
   std::cout << line << std::endl;
 }
 
-void Group::runFlowStep(std::size_t k) {
-  const auto& fstep = s_.steps[k];
-  log_.info(fmt() << "flow step " << k + 1 << " of " << s_.steps.size() << ": "
-                  << fstep.velocity << " m/s for " << fstep.duration << " s");
-  if (s_.preflow.enabled && s_.preflow.maxTime > 0) {
-    coupling::PreflowMonitor mon(s_.preflow, t_);
-    bool first = true;
-    const double start = t_;
-    while (true) {
+void Group::enterPhase(Phase p) {
+  cur_.phase = p;
+  cur_.phaseStart = t_;
+  cur_.phaseSteps = 0;
+  if (p == Phase::TwoWay) forces_.reset();
+}
+
+void Group::runSchedule() {
+  while (cur_.flowStep < s_.steps.size()) {
+    checkpointIfDue();
+    advanceSchedule();
+  }
+}
+
+// Each flow step: pre-flow (until developed), one-way (optional), two-way for the step's
+// duration, settle; then an output. One call does one coupling step, or changes the phase when
+// the current one is over or switched off; the cursor always names what comes next.
+void Group::advanceSchedule() {
+  const auto& fstep = s_.steps[cur_.flowStep];
+  const auto stepsFor = [&](double duration) {
+    return static_cast<long>(std::llround(duration / ts_.interval));
+  };
+  const auto target = [&](long i) { return cur_.phaseStart + static_cast<double>(i) * ts_.interval; };
+  // Runs coupling step i of an n-step phase, then moves on to `next` after the last one.
+  const auto stepOf = [&](Stage stage, long n, double inlet, Phase next) {
+    if (cur_.phaseSteps >= n) return enterPhase(next);
+    const long i = cur_.phaseSteps + 1;
+    step(stage, target(i), inlet, i == 1);
+    cur_.phaseSteps = i;
+    if (i >= n) enterPhase(next);
+  };
+  switch (cur_.phase) {
+    case Phase::PreFlow: {
+      if (cur_.phaseSteps == 0 && !monitor_)
+        log_.info(fmt() << "flow step " << cur_.flowStep + 1 << " of " << s_.steps.size() << ": "
+                        << fstep.velocity << " m/s for " << fstep.duration << " s");
+      if (!(s_.preflow.enabled && s_.preflow.maxTime > 0)) return enterPhase(Phase::OneWay);
+      if (!monitor_) monitor_.emplace(s_.preflow, cur_.phaseStart);
       // The DEM is held, so the pre-flow may use the CFD's own (larger) stable step.
       double dt = std::max(ts_.interval, std::min(lastCfd_.stableTimeStep > 0 ? lastCfd_.stableTimeStep
                                                                            : cfdSetup_.stableTimeStep,
                                                  cfdSetup_.stableTimeStep));
-      dt = std::min(dt, start + s_.preflow.maxTime - t_);
-      if (dt <= 1e-12) break;
-      step(Stage::PreFlow, t_ + dt, fstep.velocity, first);
-      first = false;
-      if (mon.update(t_, lastCfd_.residual, lastCfd_.probes ? lastCfd_.probes->velocity : std::vector<Vec3>{}))
-        break;
+      dt = std::min(dt, cur_.phaseStart + s_.preflow.maxTime - t_);
+      bool developed = dt <= 1e-12;
+      if (!developed) {
+        step(Stage::PreFlow, t_ + dt, fstep.velocity, cur_.phaseSteps == 0);
+        ++cur_.phaseSteps;
+        developed = monitor_->update(t_, lastCfd_.residual,
+                                     lastCfd_.probes ? lastCfd_.probes->velocity : std::vector<Vec3>{});
+      }
+      if (developed) {
+        log_.info("pre-flow: " + monitor_->reason());
+        monitor_.reset();
+        enterPhase(Phase::OneWay);
+      }
+      return;
     }
-    log_.info("pre-flow: " + mon.reason());
+    case Phase::OneWay:
+      if (!(s_.oneWay && s_.oneWayDuration > 0)) return enterPhase(Phase::TwoWay);
+      return stepOf(Stage::OneWay, std::max(1L, stepsFor(s_.oneWayDuration)), fstep.velocity, Phase::TwoWay);
+    case Phase::TwoWay:
+      return stepOf(Stage::TwoWay, stepsFor(fstep.duration), fstep.velocity, Phase::Settle);
+    case Phase::Settle:
+      if (!(s_.settleDuration > 0)) return enterPhase(Phase::End);
+      return stepOf(Stage::Settle, std::max(1L, stepsFor(s_.settleDuration)), 0.0, Phase::End);
+    case Phase::End:
+      output(true);
+      ++cur_.flowStep;
+      enterPhase(Phase::PreFlow);
+      return;
   }
-  const auto stepsFor = [&](double duration) {
-    return static_cast<long>(std::llround(duration / ts_.interval));
-  };
-  const double base = t_;
-  if (s_.oneWay && s_.oneWayDuration > 0) {
-    const long n = std::max(1L, stepsFor(s_.oneWayDuration));
-    for (long i = 1; i <= n; ++i) step(Stage::OneWay, base + static_cast<double>(i) * ts_.interval, fstep.velocity, i == 1);
+}
+
+void Group::checkpointIfDue() {
+  if (!(s_.checkpointInterval > 0) || t_ + 1e-12 < nextCheckpoint_) return;
+  while (nextCheckpoint_ <= t_ + 1e-12) nextCheckpoint_ += s_.checkpointInterval;
+  writeCheckpoint();
+}
+
+// A coupled checkpoint between two coupling steps: the output up to now goes to disk first,
+// then each service's state, then the coupler's; the store names the checkpoint in its manifest
+// only when every part is on disk.
+void Group::writeCheckpoint() {
+  const auto t0 = Clock::now();
+  out_->flush();
+  const std::string tag = fmt() << "step-" << step_;
+  dem_->send(CheckpointRequest{tag}, step_, t_);
+  cfd_->send(CheckpointRequest{tag}, step_, t_);
+  auto replies = awaitAll({dem_.get(), cfd_.get()});
+  std::vector<std::pair<std::string, std::string>> parts;
+  parts.emplace_back("coupler", capture().serialize());
+  PeerLink* peers[2] = {dem_.get(), cfd_.get()};
+  for (std::size_t i = 0; i < 2; ++i) {
+    auto* r = std::get_if<CheckpointReply>(&replies[i].body);
+    if (!r)
+      throw peerError("protocol order violated by " + peers[i]->name() +
+                      ": expected CheckpointReply, received " + kindName(replies[i].body));
+    if (r->tag != tag)
+      throw peerError(peers[i]->name() + " answered CheckpointRequest '" + tag + "' with tag '" + r->tag + "'");
+    parts.emplace_back(peers[i]->name(), std::string(r->state.begin(), r->state.end()));
   }
-  const double base2 = t_;
-  const long n2 = stepsFor(fstep.duration);
-  forces_.reset();
-  for (long i = 1; i <= n2; ++i)
-    step(Stage::TwoWay, base2 + static_cast<double>(i) * ts_.interval, fstep.velocity, i == 1);
-  if (s_.settleDuration > 0) {
-    const double base3 = t_;
-    const long n3 = std::max(1L, stepsFor(s_.settleDuration));
-    for (long i = 1; i <= n3; ++i) step(Stage::Settle, base3 + static_cast<double>(i) * ts_.interval, 0.0, i == 1);
+  std::size_t bytes = 0;
+  for (const auto& p : parts) bytes += p.second.size();
+  const auto e = store_->write(step_, t_, phaseName(cur_.phase), parts);
+  log_.info(fmt() << "checkpoint " << e.id << " at t = " << t_ << " s: " << bytes << " bytes in "
+                  << since(t0) << " s");
+}
+
+void Group::restartServices(const coupling::LoadedCheckpoint& ck) {
+  PeerLink* peers[2] = {dem_.get(), cfd_.get()};
+  for (PeerLink* p : peers) {
+    const auto it = ck.parts.find(p->name());
+    if (it == ck.parts.end())
+      throw ioError("checkpoint " + ck.entry.id + " has no part for " + p->name());
+    p->send(RestartRequest{ck.entry.id, std::vector<std::uint8_t>(it->second.begin(), it->second.end())},
+            0, ck.entry.time);
   }
-  output(true);
+  const auto acks = awaitAll({dem_.get(), cfd_.get()});
+  for (std::size_t i = 0; i < acks.size(); ++i)
+    if (!std::holds_alternative<Ack>(acks[i].body))
+      throw peerError("protocol order violated by " + peers[i]->name() +
+                      ": expected Ack to RestartRequest, received " + kindName(acks[i].body));
+}
+
+CouplerState Group::capture() const {
+  CouplerState c;
+  c.configCrc = coupling::crc32Of(doc_.dump());
+  c.demTimeStep = ts_.demTimeStep;
+  c.cfdTimeStep = ts_.cfdTimeStep;
+  c.interval = ts_.interval;
+  c.substeps = ts_.substeps;
+  c.time = t_;
+  c.step = step_;
+  c.nextOutput = nextOutput_;
+  c.nextCheckpoint = nextCheckpoint_;
+  c.outputIndex = outputIndex_;
+  c.flowStep = cur_.flowStep;
+  c.phase = cur_.phase;
+  c.phaseStart = cur_.phaseStart;
+  c.phaseSteps = cur_.phaseSteps;
+  if (monitor_) c.monitor = monitor_->state();
+  c.cfdStableTimeStep = lastCfd_.stableTimeStep;
+  c.cfdResidual = lastCfd_.residual;
+  c.cfdMaxVelocity = lastCfd_.maxVelocity;
+  c.cfdIterations = lastCfd_.iterations;
+  c.demStableTimeStep = lastDem_.stableTimeStep;
+  c.demKineticEnergy = lastDem_.kineticEnergy;
+  c.stage = stage_;
+  c.inlet = inlet_;
+  c.wallSeconds = since(wallStart_);
+  c.demSeconds = demSeconds_;
+  c.cfdSeconds = cfdSeconds_;
+  c.demCompute = demCompute_;
+  c.cfdCompute = cfdCompute_;
+  c.output = out_->position();
+  c.demState = demState_;
+  c.forces = forces_;
+  return c;
+}
+
+void Group::apply(const CouplerState& c) {
+  if (c.demTimeStep != ts_.demTimeStep || c.cfdTimeStep != ts_.cfdTimeStep ||
+      c.interval != ts_.interval || c.substeps != ts_.substeps)
+    throw Error(ExitCode::Config,
+                fmt() << "cannot resume: the services agreed other time steps than the checkpoint's "
+                      << "(DEM " << ts_.demTimeStep << " s, interval " << ts_.interval << " s x "
+                      << ts_.substeps << "; checkpoint: DEM " << c.demTimeStep << " s, interval "
+                      << c.interval << " s x " << c.substeps << "): the services differ from the "
+                      << "interrupted run's");
+  t_ = c.time;
+  step_ = c.step;
+  nextOutput_ = c.nextOutput;
+  nextCheckpoint_ = c.nextCheckpoint;
+  outputIndex_ = c.outputIndex;
+  cur_ = {static_cast<std::size_t>(c.flowStep), c.phase, c.phaseStart, static_cast<long>(c.phaseSteps)};
+  if (c.monitor) monitor_.emplace(s_.preflow, *c.monitor);
+  lastCfd_.stableTimeStep = c.cfdStableTimeStep;
+  lastCfd_.residual = c.cfdResidual;
+  lastCfd_.maxVelocity = c.cfdMaxVelocity;
+  lastCfd_.iterations = c.cfdIterations;
+  lastDem_.stableTimeStep = c.demStableTimeStep;
+  lastDem_.kineticEnergy = c.demKineticEnergy;
+  stage_ = c.stage;
+  inlet_ = c.inlet;
+  wallStart_ = Clock::now() - std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(c.wallSeconds));
+  demSeconds_ = c.demSeconds;
+  cfdSeconds_ = c.cfdSeconds;
+  demCompute_ = c.demCompute;
+  cfdCompute_ = c.cfdCompute;
+  demState_ = c.demState;
+  forces_ = c.forces;
+}
+
+std::string Group::lastCheckpointText() const {
+  if (!store_ || store_->entries().empty()) return "no checkpoint was written";
+  const auto& e = store_->entries().back();
+  return fmt() << "the last complete checkpoint is " << e.id << " at t = " << e.time
+               << " s: 'armorflow resume " << o_.runDir << "' continues from it";
+}
+
+// status.txt while the run is going: what is on disk, after every output interval (replaced
+// atomically, so it never names more than results.h5 holds).
+void Group::writeRunningStatus() const {
+  const auto pos = out_->position();
+  std::ostringstream st;
+  st << "state: running\ncoupling_steps: " << step_ << "\nsimulated_seconds: " << t_ - s_.startTime
+     << "\noutput_snapshots: " << pos.snapshots << "\nseries_rows: " << pos.seriesRows
+     << "\nlast_checkpoint: "
+     << (store_ && !store_->entries().empty() ? store_->entries().back().id : std::string("none"))
+     << "\n";
+  coupling::writeFileDurably((fs::path(o_.runDir) / "status.txt").string(), st.str());
 }
 
 void Group::shutdownPeers(const std::string& reason) {
@@ -439,18 +662,40 @@ RunSummary Group::run() {
   t_ = s_.startTime;
   plannedEnd_ = s_.plannedEndTime();
   nextOutput_ = t_;
+  nextCheckpoint_ = t_ + s_.checkpointInterval;
+  cur_.phaseStart = t_;
   try {
+    std::optional<coupling::LoadedCheckpoint> ck;
+    if (o_.resume) {
+      // The latest complete checkpoint (docs/checkpoint.md), checked before anything starts.
+      const std::string dir = (fs::path(o_.runDir) / "checkpoints").string();
+      ck = coupling::CheckpointStore::loadLatest(dir);
+      for (const auto& why : ck->skipped) log_.warning("checkpoint skipped: " + why);
+      resumeFrom_ = CouplerState::parse(ck->parts.at("coupler"),
+                                        (fs::path(dir) / ck->entry.id / "coupler.state").string());
+      if (resumeFrom_->configCrc != coupling::crc32Of(doc_.dump()))
+        throw configError(s_.file + ": the configuration differs from the one checkpoint " +
+                          ck->entry.id + " was written with; a resumed run uses the run's own "
+                          "config.yaml unchanged");
+      log_.info(fmt() << "resuming from checkpoint " << ck->entry.id << " at t = " << ck->entry.time
+                      << " s (coupling step " << ck->entry.step << ", " << ck->entry.stage << ")");
+    }
     start();
     handshake();
+    if (ck) restartServices(*ck);
     agreeTimeSteps();
-    // The DEM's initial state (held pre-flow request to the current time: nothing moves).
-    dem_->send(Advance{Stage::PreFlow, t_, 0.0, true, {}, {}, {}}, 0, t_);
-    auto r = dem_->await<AdvanceReply>("AdvanceReply");
-    checkClock(*dem_, r.reachedTime, t_);
-    if (!r.particles) throw peerError("dem_service sent no initial porosity and particle states");
-    demState_ = std::move(r.particles);
-    lastDem_ = r;
-    for (std::size_t k = 0; k < s_.steps.size(); ++k) runFlowStep(k);
+    if (resumeFrom_) {
+      apply(*resumeFrom_);
+    } else {
+      // The DEM's initial state (held pre-flow request to the current time: nothing moves).
+      dem_->send(Advance{Stage::PreFlow, t_, 0.0, true, {}, {}, {}}, 0, t_);
+      auto r = dem_->await<AdvanceReply>("AdvanceReply");
+      checkClock(*dem_, r.reachedTime, t_);
+      if (!r.particles) throw peerError("dem_service sent no initial porosity and particle states");
+      demState_ = std::move(r.particles);
+      lastDem_ = r;
+    }
+    runSchedule();
     progress("done", true);
     shutdownPeers("run complete");
     out_->flush();
@@ -459,7 +704,11 @@ RunSummary Group::run() {
   } catch (const Error& e) {
     sum.exitCode = static_cast<int>(e.code());
     sum.message = e.what();
-    log_.error(e.what());
+    // A numerical failure names its coupling step; any failure after a checkpoint names it.
+    if (e.code() == ExitCode::Numerical)
+      sum.message += fmt() << " (coupling step " << step_ << ", " << stageName(stage_) << " stage)";
+    if (store_ && !store_->entries().empty()) sum.message += "; " + lastCheckpointText();
+    log_.error(sum.message);
     shutdownPeers(std::string("coupler stopping: ") + e.what());
     children_.stopAll(std::chrono::milliseconds(500));
     if (out_) {
@@ -480,13 +729,25 @@ RunSummary Group::run() {
   sum.couplingSteps = step_;
   sum.simulatedTime = t_ - s_.startTime;
   // Status file: what happened, for scripts and for a person opening the run directory later.
-  std::ofstream st(fs::path(o_.runDir) / "status.txt");
-  st << "exit_code: " << sum.exitCode << "\nmessage: " << sum.message << "\nwall_seconds: "
+  std::ostringstream st;
+  st << "state: finished\nexit_code: " << sum.exitCode << "\nmessage: " << sum.message << "\nwall_seconds: "
      << sum.wallSeconds << "\ndem_seconds: " << demSeconds_ << "\ncfd_seconds: " << cfdSeconds_
      << "\ndem_compute_seconds: " << demCompute_ << "\ncfd_compute_seconds: " << cfdCompute_
      << "\ncoupler_codec_seconds: " << exch << "\nexchange_seconds: " << sum.exchangeSeconds
      << "\ncoupling_steps: " << step_
-     << "\nsimulated_seconds: " << sum.simulatedTime << "\n";
+     << "\nsimulated_seconds: " << sum.simulatedTime;
+  if (out_) {
+    const auto pos = out_->position();
+    st << "\noutput_snapshots: " << pos.snapshots << "\nseries_rows: " << pos.seriesRows;
+  }
+  st << "\nlast_checkpoint: "
+     << (store_ && !store_->entries().empty() ? store_->entries().back().id : std::string("none")) << "\n";
+  try {
+    fs::create_directories(o_.runDir);
+    coupling::writeFileDurably((fs::path(o_.runDir) / "status.txt").string(), st.str());
+  } catch (const std::exception& ex) {
+    log_.error(std::string("could not write status.txt: ") + ex.what());
+  }
   return sum;
 }
 

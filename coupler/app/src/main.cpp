@@ -1,5 +1,6 @@
 // armorflow: the coupler command. Subcommands: check (validate only), run (launch or connect to
-// the services and run the coupled stages). Exit codes: README.md "Exit codes".
+// the services and run the coupled stages), resume (continue a run from its latest checkpoint).
+// Exit codes: README.md "Exit codes".
 #include <CLI/CLI.hpp>
 
 #include <atomic>
@@ -50,6 +51,12 @@ int main(int argc, char** argv) {
   run->add_option("--out", outDir, "run directory (default runs/NAME-DATE-TIME)");
   run->add_option("--set", sets, "override a key: --set dem.contact.kn=1e8 (repeatable)");
 
+  std::string resumeDir;
+  auto* resume = app.add_subcommand(
+      "resume", "continue an interrupted run from its latest complete checkpoint, with its own "
+                "config.yaml, appending to its results.h5 (docs/checkpoint.md)");
+  resume->add_option("run_dir", resumeDir, "the run directory")->required()->check(CLI::ExistingDirectory);
+
   auto* schema = app.add_subcommand("schema", "print every configuration key as a Markdown table");
 
   try {
@@ -64,6 +71,7 @@ int main(int argc, char** argv) {
       std::cout << armorflow::coupling::runSchema("armorflow").reference("Configuration keys");
       return 0;
     }
+    if (resume->parsed()) configPath = (std::filesystem::path(resumeDir) / "config.yaml").string();
     const auto doc = armorflow::config::Document::load(configPath, sets);
     const auto settings = armorflow::coupling::readRunSettings(doc);
     if (check->parsed()) {
@@ -76,7 +84,8 @@ int main(int argc, char** argv) {
     std::signal(SIGTERM, onSignal);
     std::signal(SIGPIPE, SIG_IGN);
     armorflow::coupler::RunOptions opt;
-    opt.runDir = outDir.empty() ? defaultRunDir(settings.name) : outDir;
+    opt.runDir = resume->parsed() ? resumeDir : outDir.empty() ? defaultRunDir(settings.name) : outDir;
+    opt.resume = resume->parsed();
     opt.executableDir = executableDir();
     opt.stop = &g_stop;
     const auto sum = armorflow::coupler::runCoupled(settings, doc, opt);

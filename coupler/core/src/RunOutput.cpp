@@ -2,12 +2,16 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "armorflow/common/Error.hpp"
+#include "armorflow/common/Log.hpp"
+#include "armorflow/coupling/DurableFile.hpp"
 
 namespace armorflow::coupling {
 namespace {
@@ -125,14 +129,76 @@ std::string dimsText(const std::vector<std::uint64_t>& d) {
 
 }  // namespace
 
+namespace {
+
+hid_t fileAccess() {
+  // Strong close: H5Fclose closes every object of the file, so the file is complete on disk when
+  // it returns (a weak close could leave it open behind a forgotten handle while we rename it).
+  hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG);
+  return fapl;
+}
+
+std::string snapshotName(std::size_t index) {
+  char name[32];
+  std::snprintf(name, sizeof name, "%06zu", index);
+  return name;
+}
+
+std::optional<std::uint64_t> snapshotIndex(const std::string& name) {
+  if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) return std::nullopt;
+  return std::stoull(name);
+}
+
+std::vector<std::string> linkNames(hid_t group) {
+  std::vector<std::string> names;
+  H5Literate(
+      group, H5_INDEX_NAME, H5_ITER_INC, nullptr,
+      [](hid_t, const char* name, const H5L_info_t*, void* data) -> herr_t {
+        static_cast<std::vector<std::string>*>(data)->push_back(name);
+        return 0;
+      },
+      &names);
+  return names;
+}
+
+std::string readStringAttr(hid_t obj, const char* name) {
+  if (H5Aexists(obj, name) <= 0) return {};
+  hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+  hid_t t = H5Aget_type(a);
+  std::string v(H5Tget_size(t), '\0');
+  H5Aread(a, t, v.data());
+  H5Tclose(t);
+  H5Aclose(a);
+  return std::string(v.c_str());
+}
+
+std::vector<std::uint64_t> datasetDims(hid_t ds) {
+  hid_t sp = H5Dget_space(ds);
+  std::vector<hsize_t> d(static_cast<std::size_t>(std::max(0, H5Sget_simple_extent_ndims(sp))));
+  H5Sget_simple_extent_dims(sp, d.data(), nullptr);
+  H5Sclose(sp);
+  return std::vector<std::uint64_t>(d.begin(), d.end());
+}
+
+}  // namespace
+
 RunOutput::RunOutput(std::string directory, std::string runName, const GridSpec& grid,
                      const std::string& resolvedConfig)
     : dir_(std::move(directory)), grid_(grid) {
   h5Path_ = dir_ + "/results.h5";
   xdmfPath_ = dir_ + "/results.xmf";
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors are reported by us, with the file name
-  hid_t f = checkId(H5Fcreate(h5Path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
-                    "create the file", h5Path_);
+  std::error_code ec;
+  std::filesystem::create_directories(dir_ + "/snapshots", ec);
+  if (ec) throw ioError("cannot create " + dir_ + "/snapshots: " + ec.message());
+  removeTemporaries();
+  for (const auto& e : std::filesystem::directory_iterator(dir_ + "/snapshots", ec))
+    if (e.path().extension() == ".h5") std::filesystem::remove(e.path(), ec);  // a previous run's
+  const std::string tmp = partName(h5Path_);
+  const hid_t fapl = fileAccess();
+  hid_t f = checkId(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), "create the file", tmp);
+  H5Pclose(fapl);
   attrString(f, "format", "armorflow-results");
   attrInts(f, "format_version", {1});
   attrString(f, "run_name", runName);
@@ -146,36 +212,169 @@ RunOutput::RunOutput(std::string directory, std::string runName, const GridSpec&
   H5Gclose(g);
   H5Gclose(H5Gcreate2(f, "series", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
   H5Gclose(H5Gcreate2(f, "snapshots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
-  check(H5Fflush(f, H5F_SCOPE_GLOBAL), "flush", h5Path_);
-  H5Fclose(f);
+  check(H5Fclose(f), "close", tmp);
+  commitFile(tmp, h5Path_);
   writeXdmf();
+}
+
+RunOutput::RunOutput(std::string directory, const GridSpec& grid, const OutputPosition& keep)
+    : dir_(std::move(directory)), grid_(grid) {
+  h5Path_ = dir_ + "/results.h5";
+  xdmfPath_ = dir_ + "/results.xmf";
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  removeTemporaries();
+  if (!std::filesystem::exists(h5Path_)) throw ioError("cannot resume: " + h5Path_ + " does not exist");
+  update([&](long id) {
+    const hid_t f = static_cast<hid_t>(id);
+    // Rows written after the checkpoint go; a file with fewer rows than it records is refused.
+    auto truncate = [&](const char* groupName, std::uint64_t rows) {
+      if (H5Lexists(f, groupName, H5P_DEFAULT) <= 0) {
+        if (rows > 0) throw ioError(fmt() << h5Path_ << " has no /" << groupName << ", the checkpoint records " << rows << " rows");
+        return;
+      }
+      hid_t g = H5Gopen2(f, groupName, H5P_DEFAULT);
+      for (const auto& name : linkNames(g)) {
+        hid_t ds = H5Oopen(g, name.c_str(), H5P_DEFAULT);
+        if (ds < 0) continue;
+        if (H5Iget_type(ds) != H5I_DATASET) {
+          H5Oclose(ds);
+          continue;
+        }
+        auto dims = datasetDims(ds);
+        if (name == "position" && std::string(groupName) == "probes") {  // fixed: one row per probe
+          probeCount_ = dims.empty() ? 0 : dims[0];
+          H5Dclose(ds);
+          continue;
+        }
+        if (dims.empty() || dims[0] < rows) {
+          H5Dclose(ds);
+          H5Gclose(g);
+          throw ioError(fmt() << h5Path_ << ": /" << groupName << "/" << name << " has "
+                              << (dims.empty() ? 0 : dims[0]) << " rows, the checkpoint records "
+                              << rows << " (the file is older than the checkpoint)");
+        }
+        if (dims[0] > rows) {
+          std::vector<hsize_t> d(dims.begin(), dims.end());
+          d[0] = rows;
+          check(H5Dset_extent(ds, d.data()), "truncate /" + std::string(groupName) + "/" + name, h5Path_);
+        }
+        H5Dclose(ds);
+      }
+      H5Gclose(g);
+    };
+    truncate("series", keep.seriesRows);
+    truncate("probes", keep.probeRows);
+    seriesRows_ = keep.seriesRows;
+    probeRows_ = keep.probeRows;
+    hid_t snaps = H5Gopen2(f, "snapshots", H5P_DEFAULT);
+    const auto names = linkNames(snaps);
+    for (std::size_t i = 0; i < keep.snapshots; ++i) {
+      const std::string name = snapshotName(i);
+      if (std::find(names.begin(), names.end(), name) == names.end()) {
+        H5Gclose(snaps);
+        throw ioError(fmt() << h5Path_ << " has no /snapshots/" << name << ", the checkpoint records "
+                            << keep.snapshots << " snapshots");
+      }
+      // Rebuild the XDMF entry from the snapshot file.
+      SnapshotInfo info;
+      info.group = "/snapshots/" + name;
+      info.hasFluid = false;
+      hid_t g = checkId(H5Gopen2(snaps, name.c_str(), H5P_DEFAULT), "open /snapshots/" + name + " (snapshots/" + name + ".h5)", h5Path_);
+      {
+        hid_t a = H5Aopen(g, "time", H5P_DEFAULT);
+        double t = 0;
+        H5Aread(a, H5T_NATIVE_DOUBLE, &t);
+        H5Aclose(a);
+        info.time = t;
+      }
+      for (const char* sub : {"dem", "cfd"}) {
+        if (H5Lexists(g, sub, H5P_DEFAULT) <= 0) continue;
+        hid_t sg = H5Gopen2(g, sub, H5P_DEFAULT);
+        for (const auto& dsName : linkNames(sg)) {
+          hid_t ds = H5Dopen2(sg, dsName.c_str(), H5P_DEFAULT);
+          const auto dims = datasetDims(ds);
+          const std::string location = readStringAttr(ds, "location");
+          H5Dclose(ds);
+          const std::string full = std::string(sub) + "/" + dsName;
+          if (location == "cell" && dims.size() >= 3) {
+            info.hasFluid = true;
+            info.fluidArrays.push_back({full, dims});
+          } else {
+            auto& list = location == "ball" ? info.ballArrays : info.particleArrays;
+            list.push_back({full, dims});
+            if (location == "ball" && dsName == "ball_position" && !dims.empty()) info.balls = dims[0];
+            if (location == "particle" && dsName == "position" && !dims.empty()) info.particles = dims[0];
+          }
+        }
+        H5Gclose(sg);
+      }
+      H5Gclose(g);
+      snapshots_.push_back(std::move(info));
+    }
+    for (const auto& name : names)
+      if (snapshotIndex(name).value_or(0) >= keep.snapshots) H5Ldelete(snaps, name.c_str(), H5P_DEFAULT);
+    H5Gclose(snaps);
+  });
+  // Snapshot files after the checkpoint (linked or not yet linked when the run stopped).
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(dir_ + "/snapshots", ec))
+    if (e.path().extension() == ".h5" && snapshotIndex(e.path().stem().string()).value_or(0) >= keep.snapshots)
+      std::filesystem::remove(e.path(), ec);
+  writeXdmf();
+}
+
+void RunOutput::removeTemporaries() const {
+  std::error_code ec;
+  for (const std::string& d : {dir_, dir_ + "/snapshots"})
+    for (const auto& e : std::filesystem::directory_iterator(d, ec))
+      if (e.path().extension() == ".part") std::filesystem::remove(e.path(), ec);
+}
+
+void RunOutput::update(const std::function<void(long)>& body) {
+  const std::string tmp = partName(h5Path_);
+  std::error_code ec;
+  std::filesystem::copy_file(h5Path_, tmp, std::filesystem::copy_options::overwrite_existing, ec);
+  if (ec) throw ioError("cannot copy " + h5Path_ + " to " + tmp + ": " + ec.message());
+  const hid_t fapl = fileAccess();
+  const hid_t f = H5Fopen(tmp.c_str(), H5F_ACC_RDWR, fapl);
+  H5Pclose(fapl);
+  checkId(f, "open", tmp);
+  try {
+    body(static_cast<long>(f));
+  } catch (...) {
+    H5Fclose(f);
+    std::filesystem::remove(tmp, ec);
+    throw;
+  }
+  check(H5Fclose(f), "close", tmp);
+  commitFile(tmp, h5Path_);
 }
 
 void RunOutput::setProbes(const std::vector<std::string>& names,
                           const std::vector<Vec3>& positions) {
   probeCount_ = names.size();
-  hid_t f = checkId(H5Fopen(h5Path_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), "open", h5Path_);
-  hid_t g = openOrCreateGroup(f, "probes");
-  std::string joined;
-  for (std::size_t i = 0; i < names.size(); ++i) joined += (i ? "," : "") + names[i];
-  attrString(g, "names", joined);
-  std::vector<double> pos;
-  for (const auto& p : positions) pos.insert(pos.end(), {p.x(), p.y(), p.z()});
-  if (!pos.empty()) {
-    NamedArray a{"position", "m", "probe", {positions.size(), 3}, pos, {}};
-    if (H5Lexists(g, "position", H5P_DEFAULT) <= 0)
-      writeArray(g, a, {positions.size(), 3}, h5Path_);
-  }
-  H5Gclose(g);
-  H5Fflush(f, H5F_SCOPE_GLOBAL);
-  H5Fclose(f);
+  update([&](long id) {
+    const hid_t f = static_cast<hid_t>(id);
+    hid_t g = openOrCreateGroup(f, "probes");
+    std::string joined;
+    for (std::size_t i = 0; i < names.size(); ++i) joined += (i ? "," : "") + names[i];
+    attrString(g, "names", joined);
+    std::vector<double> pos;
+    for (const auto& p : positions) pos.insert(pos.end(), {p.x(), p.y(), p.z()});
+    if (!pos.empty()) {
+      NamedArray a{"position", "m", "probe", {positions.size(), 3}, pos, {}};
+      if (H5Lexists(g, "position", H5P_DEFAULT) <= 0)
+        writeArray(g, a, {positions.size(), 3}, h5Path_);
+    }
+    H5Gclose(g);
+  });
 }
 
 void RunOutput::addStep(const StepRecord& r) { steps_.push_back(r); }
 
 void RunOutput::addProbeSample(double time, const std::vector<Vec3>& velocity,
                                const std::vector<double>& pressure) {
-  if (velocity.size() != probeCount_ || pressure.size() != probeCount_) return;
+  if (probeCount_ == 0 || velocity.size() != probeCount_ || pressure.size() != probeCount_) return;
   probeTime_.push_back(time);
   for (const auto& v : velocity) probeVel_.insert(probeVel_.end(), {v.x(), v.y(), v.z()});
   probeP_.insert(probeP_.end(), pressure.begin(), pressure.end());
@@ -202,6 +401,7 @@ void RunOutput::writeBuffers(long fileIdLong) {
     appendRows(g, "cfd_max_velocity", col([](const StepRecord& s) { return s.cfdMaxVelocity; }), {}, "m/s");
     appendRows(g, "wall_time", col([](const StepRecord& s) { return s.wallTime; }), {}, "s");
     H5Gclose(g);
+    seriesRows_ += steps_.size();
     steps_.clear();
   }
   if (!probeTime_.empty() && probeCount_ > 0) {
@@ -210,6 +410,7 @@ void RunOutput::writeBuffers(long fileIdLong) {
     appendRows(g, "velocity", probeVel_, {probeCount_, 3}, "m/s");
     appendRows(g, "pressure", probeP_, {probeCount_}, "Pa");
     H5Gclose(g);
+    probeRows_ += probeTime_.size();
     probeTime_.clear();
     probeVel_.clear();
     probeP_.clear();
@@ -217,58 +418,67 @@ void RunOutput::writeBuffers(long fileIdLong) {
 }
 
 void RunOutput::flush() {
-  hid_t f = checkId(H5Fopen(h5Path_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), "open", h5Path_);
-  writeBuffers(static_cast<long>(f));
-  check(H5Fflush(f, H5F_SCOPE_GLOBAL), "flush", h5Path_);
-  H5Fclose(f);
+  if (steps_.empty() && probeTime_.empty()) return;
+  update([&](long f) { writeBuffers(f); });
 }
 
 void RunOutput::writeSnapshot(double time, std::uint64_t step, int stage,
                               const std::vector<NamedArray>& dem,
                               const std::vector<NamedArray>& cfd) {
-  hid_t f = checkId(H5Fopen(h5Path_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), "open", h5Path_);
-  writeBuffers(static_cast<long>(f));
-  char name[32];
-  std::snprintf(name, sizeof name, "%06zu", snapshots_.size());
+  const std::string name = snapshotName(snapshots_.size());
+  const std::string file = dir_ + "/snapshots/" + name + ".h5";
   SnapshotInfo info;
   info.group = std::string("/snapshots/") + name;
   info.time = time;
   info.hasFluid = false;
-  hid_t snaps = H5Gopen2(f, "snapshots", H5P_DEFAULT);
-  hid_t g = H5Gcreate2(snaps, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  attrDoubles(g, "time", {time});
-  attrInts(g, "step", {static_cast<long long>(step)});
-  attrInts(g, "stage", {stage});
-  auto writeSet = [&](const char* sub, const std::vector<NamedArray>& arrays) {
-    hid_t sg = H5Gcreate2(g, sub, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    for (const auto& a : arrays) {
-      std::vector<hsize_t> dims;
-      std::vector<std::uint64_t> shown;
-      const std::uint64_t cols = a.shape.size() > 1 ? a.shape[1] : 1;
-      if (a.location == "cell" && !a.shape.empty() && a.shape[0] == grid_.cellCount()) {
-        dims = {static_cast<hsize_t>(grid_.counts[2]), static_cast<hsize_t>(grid_.counts[1]),
-                static_cast<hsize_t>(grid_.counts[0])};
-        if (cols > 1) dims.push_back(cols);
-        info.hasFluid = true;
-        info.fluidArrays.push_back({std::string(sub) + "/" + a.name,
-                                    std::vector<std::uint64_t>(dims.begin(), dims.end())});
-      } else {
-        for (auto s : a.shape) dims.push_back(s);
-        auto& list = a.location == "ball" ? info.ballArrays : info.particleArrays;
-        list.push_back({std::string(sub) + "/" + a.name, a.shape});
-        if (a.location == "ball" && a.name == "ball_position") info.balls = a.shape[0];
-        if (a.location == "particle" && a.name == "position") info.particles = a.shape[0];
+  // 1. The snapshot, in a file of its own, written once.
+  {
+    const std::string tmp = partName(file);
+    const hid_t fapl = fileAccess();
+    hid_t g = checkId(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), "create the file", tmp);
+    H5Pclose(fapl);
+    attrDoubles(g, "time", {time});
+    attrInts(g, "step", {static_cast<long long>(step)});
+    attrInts(g, "stage", {stage});
+    auto writeSet = [&](const char* sub, const std::vector<NamedArray>& arrays) {
+      hid_t sg = H5Gcreate2(g, sub, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+      for (const auto& a : arrays) {
+        std::vector<hsize_t> dims;
+        const std::uint64_t cols = a.shape.size() > 1 ? a.shape[1] : 1;
+        if (a.location == "cell" && !a.shape.empty() && a.shape[0] == grid_.cellCount()) {
+          dims = {static_cast<hsize_t>(grid_.counts[2]), static_cast<hsize_t>(grid_.counts[1]),
+                  static_cast<hsize_t>(grid_.counts[0])};
+          if (cols > 1) dims.push_back(cols);
+          info.hasFluid = true;
+          info.fluidArrays.push_back({std::string(sub) + "/" + a.name,
+                                      std::vector<std::uint64_t>(dims.begin(), dims.end())});
+        } else {
+          for (auto s : a.shape) dims.push_back(s);
+          auto& list = a.location == "ball" ? info.ballArrays : info.particleArrays;
+          list.push_back({std::string(sub) + "/" + a.name, a.shape});
+          if (a.location == "ball" && a.name == "ball_position") info.balls = a.shape[0];
+          if (a.location == "particle" && a.name == "position") info.particles = a.shape[0];
+        }
+        writeArray(sg, a, dims, tmp);
       }
-      writeArray(sg, a, dims, h5Path_);
-    }
-    H5Gclose(sg);
-  };
-  writeSet("dem", dem);
-  writeSet("cfd", cfd);
-  H5Gclose(g);
-  H5Gclose(snaps);
-  check(H5Fflush(f, H5F_SCOPE_GLOBAL), "flush", h5Path_);
-  H5Fclose(f);
+      H5Gclose(sg);
+    };
+    writeSet("dem", dem);
+    writeSet("cfd", cfd);
+    check(H5Fclose(g), "close", tmp);
+    commitFile(tmp, file);
+  }
+  // 2. results.h5: the buffered series and the link to the snapshot, in one replacement.
+  update([&](long id) {
+    writeBuffers(id);
+    const hid_t f = static_cast<hid_t>(id);
+    hid_t snaps = H5Gopen2(f, "snapshots", H5P_DEFAULT);
+    if (H5Lexists(snaps, name.c_str(), H5P_DEFAULT) > 0) H5Ldelete(snaps, name.c_str(), H5P_DEFAULT);
+    const std::string target = "snapshots/" + name + ".h5";
+    const herr_t rc = H5Lcreate_external(target.c_str(), "/", snaps, name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
+    H5Gclose(snaps);
+    check(rc, "link /snapshots/" + name + " to " + target, h5Path_);
+  });
   snapshots_.push_back(std::move(info));
   writeXdmf();
 }
@@ -336,14 +546,7 @@ void RunOutput::writeXdmf() const {
   for (const auto& s : snapshots_)
     if (s.balls > 0) pointGrid("balls", "ball_position", s.balls, s.ballArrays, s);
   x << "  </Grid>\n </Domain>\n</Xdmf>\n";
-  const std::string tmp = xdmfPath_ + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << x.str();
-    out.flush();
-    if (!out) throw ioError("cannot write " + tmp);
-  }
-  std::filesystem::rename(tmp, xdmfPath_);
+  writeFileDurably(xdmfPath_, x.str());
 }
 
 }  // namespace armorflow::coupling

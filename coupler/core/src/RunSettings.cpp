@@ -106,6 +106,12 @@ config::Schema runSchema(const std::string& cfdSolver) {
   s.number("output.interval", 0.5, 0.0, 1e6, "s", "simulated time between output snapshots");
   s.boolean("output.fields", true, "write the fluid fields at each output");
   s.boolean("output.particles", true, "write the particle states at each output");
+  s.number("checkpoint.interval", 0.0, 0.0, 1e6, "s",
+           "simulated time between coupled checkpoints of every solver and the coupler "
+           "(RUN_DIR/checkpoints, docs/checkpoint.md); 0 = none. 'armorflow resume RUN_DIR' "
+           "continues from the latest complete one");
+  s.integer("checkpoint.keep", 3, 1, 1000,
+            "how many of the newest complete checkpoints are kept on disk");
 
   addEngineSchemas(s, cfdSolver);
   return s;
@@ -221,6 +227,8 @@ RunSettings readValidated(const config::Document& doc, const config::Schema& sch
   r.outputInterval = c.number("output.interval");
   r.outputFields = c.boolean("output.fields");
   r.outputParticles = c.boolean("output.particles");
+  r.checkpointInterval = c.number("checkpoint.interval");
+  r.checkpointKeep = c.integer("checkpoint.keep");
 
   // Engine sections: validated above; read once here so semantic checks (e.g. a probe outside
   // the grid) also happen before anything starts.

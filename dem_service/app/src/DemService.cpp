@@ -1,8 +1,13 @@
 #include "DemService.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
 #include <sstream>
+#include <type_traits>
 #include <unordered_map>
 
 #include "armorflow/common/Config.hpp"
@@ -35,7 +40,66 @@ HelloReply DemService::hello(const Hello&) {
           {"two_way", "frozen_flow", "checkpoint", "output", "porosity"}};
 }
 
+// Test hook (docs/checkpoint.md, "Test hooks"): ARMORFLOW_INJECT_NAN=FIELD:INDEX:TIME puts a NaN
+// into row INDEX of the array FIELD of the first AdvanceReply that carries the DEM state at or
+// after TIME (s), once, so that the whole path of a numerical failure can be tested end to end.
+void DemService::readInjection() {
+  const char* env = std::getenv("ARMORFLOW_INJECT_NAN");
+  if (!env || !*env) return;
+  const std::string spec = env;
+  const auto a = spec.find(':'), b = spec.rfind(':');
+  NanInjection n;
+  bool ok = a != std::string::npos && b != a;
+  if (ok) {
+    n.field = spec.substr(0, a);
+    char* end = nullptr;
+    const std::string idx = spec.substr(a + 1, b - a - 1), t = spec.substr(b + 1);
+    n.index = std::strtoull(idx.c_str(), &end, 10);
+    ok = !idx.empty() && *end == '\0';
+    n.time = std::strtod(t.c_str(), &end);
+    ok = ok && !t.empty() && *end == '\0';
+  }
+  static const char* fields[] = {"porosity", "solid_velocity", "particle_position", "particle_velocity",
+                                 "particle_angular_velocity", "particle_volume", "particle_diameter",
+                                 "particle_density"};
+  if (ok && std::none_of(std::begin(fields), std::end(fields), [&](const char* f) { return n.field == f; }))
+    throw configError("ARMORFLOW_INJECT_NAN='" + spec + "': unknown field '" + n.field +
+                      "', expected one of porosity, solid_velocity, particle_position, particle_velocity, "
+                      "particle_angular_velocity, particle_volume, particle_diameter, particle_density");
+  if (!ok)
+    throw configError("ARMORFLOW_INJECT_NAN='" + spec +
+                      "': expected FIELD:INDEX:TIME, e.g. particle_velocity:2:0.45");
+  log().warning(fmt() << "test hook ARMORFLOW_INJECT_NAN: a NaN goes into " << n.field << "[" << n.index
+                      << "] of the first state sent at t >= " << n.time << " s");
+  injection_ = n;
+}
+
+void DemService::injectNan(ParticleData& p) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::string& f = injection_->field;
+  const std::size_t i = injection_->index;
+  auto set = [&](auto& v) {
+    if (i >= v.size())
+      throw configError(fmt() << "ARMORFLOW_INJECT_NAN: index " << i << " is outside '" << f << "' ("
+                              << v.size() << " rows)");
+    using T = std::decay_t<decltype(v[i])>;
+    if constexpr (std::is_same_v<T, Vec3>) v[i].x() = nan;
+    else v[i] = nan;
+  };
+  if (f == "porosity") set(p.porosity);
+  else if (f == "solid_velocity") set(p.solidVelocity);
+  else if (f == "particle_position") set(p.position);
+  else if (f == "particle_velocity") set(p.velocity);
+  else if (f == "particle_angular_velocity") set(p.angularVelocity);
+  else if (f == "particle_volume") set(p.volume);
+  else if (f == "particle_diameter") set(p.diameter);
+  else if (f == "particle_density") set(p.density);
+  injection_->done = true;
+  log().warning(fmt() << "test hook: NaN injected into " << f << "[" << i << "] at t = " << model_->time() << " s");
+}
+
 SetupReply DemService::setup(const RunSetup& s) {
+  readInjection();
   setup_ = s;
   const auto doc = config::Document::fromString(s.solverConfigYaml, "dem section (from the coupler)");
   const config::Schema schema = demSectionSchema();
@@ -185,6 +249,7 @@ AdvanceReply DemService::advance(const Advance& a, const Header&) {
   r.kineticEnergy = kineticEnergy();
   if (sendState) {
     r.particles = state();
+    if (injection_ && !injection_->done && r.reachedTime >= injection_->time - 1e-12) injectNan(*r.particles);
   }
   r.computeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
@@ -281,12 +346,72 @@ OutputReply DemService::output(const OutputRequest& req) {
   return r;
 }
 
+// State of the service (format armorflow-dem-state-2): the DEM model's state (Scene::save), the
+// force model's per-particle memory, then what the service itself holds between steps: the
+// fluid loads of the last step (reported as fluid_force) and the frozen flow of a one-way stage.
+namespace {
+constexpr char kServiceMagic[8] = {'A', 'F', 'D', 'E', 'M', 'S', 'V', '2'};
+template <class T>
+void put(std::ostream& o, const T& v) {
+  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+template <class T>
+T get(std::istream& in) {
+  T v{};
+  in.read(reinterpret_cast<char*>(&v), sizeof(T));
+  if (!in) throw peerError("RestartRequest: the DEM service state is truncated");
+  return v;
+}
+void putDoubles(std::ostream& o, const double* p, std::size_t n) {
+  put(o, static_cast<std::uint64_t>(n));
+  o.write(reinterpret_cast<const char*>(p), static_cast<std::streamsize>(n * sizeof(double)));
+}
+std::vector<double> getDoubles(std::istream& in) {
+  const auto n = get<std::uint64_t>(in);
+  if (n > (1ULL << 34)) throw peerError("RestartRequest: the DEM service state is malformed");
+  std::vector<double> v(n);
+  in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(double)));
+  if (!in) throw peerError("RestartRequest: the DEM service state is truncated");
+  return v;
+}
+void putVec3s(std::ostream& o, const std::vector<Vec3>& v) {
+  std::vector<double> flat;
+  flat.reserve(3 * v.size());
+  for (const auto& x : v) flat.insert(flat.end(), {x.x(), x.y(), x.z()});
+  putDoubles(o, flat.data(), flat.size());
+}
+std::vector<Vec3> getVec3s(std::istream& in) {
+  const auto flat = getDoubles(in);
+  std::vector<Vec3> v;
+  v.reserve(flat.size() / 3);
+  for (std::size_t i = 0; i + 2 < flat.size(); i += 3) v.emplace_back(flat[i], flat[i + 1], flat[i + 2]);
+  return v;
+}
+}  // namespace
+
 CheckpointReply DemService::checkpoint(const CheckpointRequest& req) {
+  if (!model_) throw peerError("CheckpointRequest before RunSetup");
   std::ostringstream os(std::ios::binary);
   model_->save(os);
   forces_->save(os);
+  os.write(kServiceMagic, 8);
+  put(os, static_cast<std::uint64_t>(loads_.size()));
+  for (const auto& l : loads_) {
+    put(os, l.id);
+    for (int d = 0; d < 3; ++d) put(os, l.force[d]);
+    for (int d = 0; d < 3; ++d) put(os, l.torque[d]);
+  }
+  put(os, static_cast<std::uint8_t>(frozen_ ? 1 : 0));
+  if (frozen_) {
+    putVec3s(os, frozen_->velocity);
+    putDoubles(os, frozen_->pressure.data(), frozen_->pressure.size());
+    putVec3s(os, frozen_->pressureGradient);
+    putDoubles(os, frozen_->porosity.data(), frozen_->porosity.size());
+    putDoubles(os, frozen_->k.data(), frozen_->k.size());
+  }
+  if (!os) throw ioError("DEM service state: write failed");
   const std::string s = os.str();
-  return {req.tag, "armorflow-dem-state-1", std::vector<std::uint8_t>(s.begin(), s.end())};
+  return {req.tag, "armorflow-dem-state-2", std::vector<std::uint8_t>(s.begin(), s.end())};
 }
 
 void DemService::restart(const RestartRequest& req) {
@@ -294,6 +419,38 @@ void DemService::restart(const RestartRequest& req) {
   std::istringstream is(std::string(req.state.begin(), req.state.end()), std::ios::binary);
   model_->restore(is);
   forces_->restore(is);
+  char magic[8] = {};
+  is.read(magic, 8);
+  if (!is) {  // format armorflow-dem-state-1: the model and the force memory only
+    loads_.clear();
+    frozen_.reset();
+    return;
+  }
+  if (std::memcmp(magic, kServiceMagic, 8) != 0)
+    throw peerError("RestartRequest '" + req.tag + "': not an ArmorFlow DEM service state (bad magic after the model state)");
+  std::vector<dem::ExternalLoad> loads(get<std::uint64_t>(is));
+  for (auto& l : loads) {
+    l.id = get<std::uint64_t>(is);
+    for (int d = 0; d < 3; ++d) l.force[d] = get<double>(is);
+    for (int d = 0; d < 3; ++d) l.torque[d] = get<double>(is);
+  }
+  std::optional<fluid::FlowField> frozen;
+  if (get<std::uint8_t>(is) != 0) {
+    fluid::FlowField f;
+    f.grid = setup_.grid;
+    f.density = setup_.fluidDensity;
+    f.viscosity = setup_.fluidViscosity;
+    f.gravity = setup_.gravity;
+    f.velocity = getVec3s(is);
+    f.pressure = getDoubles(is);
+    f.pressureGradient = getVec3s(is);
+    f.porosity = getDoubles(is);
+    f.k = getDoubles(is);
+    frozen = std::move(f);
+  }
+  // The model's restored bodies already carry these loads; they are kept for the output.
+  loads_ = std::move(loads);
+  frozen_ = std::move(frozen);
 }
 
 }  // namespace armorflow::dem_service

@@ -28,6 +28,16 @@ class DemService : public wire::SolverHandler {
   void applyFrozenFlow();
   long substepsTo(double target) const;
   double kineticEnergy() const;
+  void readInjection();
+  void injectNan(wire::ParticleData& p);
+
+  struct NanInjection {  // test hook ARMORFLOW_INJECT_NAN
+    std::string field;
+    std::size_t index = 0;
+    double time = 0;
+    bool done = false;
+  };
+  std::optional<NanInjection> injection_;
 
   wire::RunSetup setup_;
   std::unique_ptr<dem::DemModel> model_;

@@ -14,6 +14,8 @@ struct RunOptions {
   std::string runDir;          // created if missing
   std::string executableDir;   // where dem_service / cfd_service are looked up first
   const std::atomic<bool>* stop = nullptr;
+  // Continue the run in runDir from its latest complete checkpoint (docs/checkpoint.md).
+  bool resume = false;
 };
 
 struct RunSummary {

@@ -14,6 +14,18 @@ namespace armorflow::coupling {
 class PreflowMonitor {
  public:
   PreflowMonitor(const PreflowSettings& s, double startTime) : s_(s), start_(startTime) {}
+  // Everything the monitor has seen, for a checkpoint: a monitor rebuilt from it decides exactly
+  // as the original would have.
+  struct State {
+    double start = 0;  // s
+    std::vector<std::pair<double, std::vector<double>>> history;  // time (s), probe speeds (m/s)
+    std::string reason;
+    double lastChange = 0;
+  };
+  PreflowMonitor(const PreflowSettings& s, const State& st)
+      : s_(s), start_(st.start), history_(st.history.begin(), st.history.end()),
+        reason_(st.reason), lastChange_(st.lastChange) {}
+  State state() const { return {start_, {history_.begin(), history_.end()}, reason_, lastChange_}; }
   // Records the state after a pre-flow step; returns true when the flow counts as developed.
   bool update(double time, double residual, const std::vector<Vec3>& probeVelocity);
   // Why it stopped (for the log): "developed: residual ... probe change ..." or "time limit".

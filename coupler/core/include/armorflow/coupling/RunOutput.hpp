@@ -5,11 +5,15 @@
 //   /grid                  attrs origin, spacing (m), counts
 //   /series/<name>         one row per coupling step: time, step, stage, inlet_velocity, ...
 //   /probes/{names,position,time,velocity,pressure}
-//   /snapshots/NNNNNN/{cfd,dem}/<array>   at each output interval; attrs time, step, stage
-// Every dataset carries a "unit" attribute. Crash safety: the file is opened, appended, flushed
-// and closed at each output interval, so whatever was written before a crash or kill stays
-// readable; the XDMF file is replaced atomically (write to a temporary file, then rename).
+//   /snapshots/NNNNNN      external link to snapshots/NNNNNN.h5 (its root: attrs time, step,
+//                          stage; groups cfd/, dem/) written at each output interval
+// Every dataset carries a "unit" attribute. Crash safety (docs/output.md): no file is ever
+// modified in place. Each snapshot is written once into its own file under a temporary name and
+// renamed; results.h5 is copied, appended in the copy and the copy renamed over it (each fsync'ed,
+// then the directory); the XDMF index likewise. A kill -9 at any moment leaves the previous
+// complete results.h5 (the snapshots keep results.h5 small, so the copy is cheap).
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -31,10 +35,21 @@ struct StepRecord {
   double wallTime = 0;         // s since the start of the run
 };
 
+// How much of results.h5 is on disk: what a checkpoint records, and what a resumed run keeps.
+struct OutputPosition {
+  std::uint64_t seriesRows = 0;  // rows of /series/* (= coupling steps written)
+  std::uint64_t probeRows = 0;   // rows of /probes/{time,velocity,pressure}
+  std::uint64_t snapshots = 0;   // /snapshots/NNNNNN, N < snapshots
+};
+
 class RunOutput {
  public:
+  // A new run: creates results.h5 (replacing any) and results.xmf.
   RunOutput(std::string directory, std::string runName, const GridSpec& grid,
             const std::string& resolvedConfig);
+  // A resumed run: keeps what `keep` names and removes everything written after it (series
+  // and probe rows, snapshots); throws Error(Io) naming the file when less than that is there.
+  RunOutput(std::string directory, const GridSpec& grid, const OutputPosition& keep);
   void setProbes(const std::vector<std::string>& names, const std::vector<Vec3>& positions);
   void addStep(const StepRecord& r);  // buffered until the next write()
   void addProbeSample(double time, const std::vector<Vec3>& velocity,
@@ -47,6 +62,8 @@ class RunOutput {
   const std::string& h5Path() const { return h5Path_; }
   const std::string& xdmfPath() const { return xdmfPath_; }
   std::size_t snapshotCount() const { return snapshots_.size(); }
+  // What is on disk (the buffered rows not included: flush() first).
+  OutputPosition position() const { return {seriesRows_, probeRows_, snapshots_.size()}; }
 
  private:
   struct SnapshotInfo {
@@ -61,12 +78,16 @@ class RunOutput {
   };
   void writeXdmf() const;
   void writeBuffers(long fileId);
+  // Copies results.h5, runs `body` on the copy (an open HDF5 file id), renames it over the file.
+  void update(const std::function<void(long fileId)>& body);
+  void removeTemporaries() const;
   std::string dir_, h5Path_, xdmfPath_;
   GridSpec grid_;
   std::vector<StepRecord> steps_;
   std::vector<double> probeTime_;
   std::vector<double> probeVel_, probeP_;
   std::size_t probeCount_ = 0;
+  std::uint64_t seriesRows_ = 0, probeRows_ = 0;
   std::vector<SnapshotInfo> snapshots_;
 };
 

@@ -53,6 +53,8 @@ struct RunSettings {
   double outputInterval = 0.5;  // s simulated
   bool outputFields = true, outputParticles = true;
   double progressInterval = 2.0;  // s wall time between progress lines
+  double checkpointInterval = 0;  // s simulated between checkpoints (0 = none)
+  long checkpointKeep = 3;        // the newest complete checkpoints kept on disk
   std::string demYaml, cfdYaml, forceYaml;  // the sections as YAML text for RunSetup
 
   double maxInletVelocity() const;
