@@ -53,6 +53,7 @@ add_subdirectory(dem_service/engine) # armorflow::dem     DEM engine (no transpo
 add_subdirectory(cfd_service/engine) # armorflow::cfd     CFD engine (no transport)
 if(TARGET armorflow::dem AND TARGET armorflow::cfd AND TARGET armorflow::fluid_forces)
   add_subdirectory(coupler/core)   # armorflow::coupling stage logic, run output (no transport)
+  add_subdirectory(coupler/analysis) # armorflow::analysis measured data, comparison, calibration
   # Thin executables.
   add_subdirectory(dem_service/app)
   add_subdirectory(cfd_service/app)

@@ -15,6 +15,7 @@
 #include "armorflow/common/Memory.hpp"
 #include "armorflow/coupler/Conductor.hpp"
 #include "armorflow/coupling/RunSettings.hpp"
+#include "Subcommands.hpp"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -58,6 +59,10 @@ int main(int argc, char** argv) {
   resume->add_option("run_dir", resumeDir, "the run directory")->required()->check(CLI::ExistingDirectory);
 
   auto* schema = app.add_subcommand("schema", "print every configuration key as a Markdown table");
+  // measured, calibrate, synth: each in its own source file (Subcommands.hpp).
+  const armorflow::app::Subcommand more[] = {armorflow::app::addMeasuredCommand(app),
+                                             armorflow::app::addCalibrateCommand(app),
+                                             armorflow::app::addSynthCommand(app)};
 
   try {
     app.parse(argc, argv);
@@ -67,6 +72,8 @@ int main(int argc, char** argv) {
   }
 
   try {
+    for (const auto& m : more)
+      if (m.command->parsed()) return m.run();
     if (schema->parsed()) {
       std::cout << armorflow::coupling::runSchema("armorflow").reference("Configuration keys");
       return 0;

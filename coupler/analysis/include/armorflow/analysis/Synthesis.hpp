@@ -1,0 +1,38 @@
+#pragma once
+// Synthetic measured data: the model run with one config key set to a chosen value, its
+// simulated records written as measured data with the flume's measurement noise (for tests and
+// demos of calibration and diagnosis; docs/calibration.md "Synthetic data").
+//   probe means (speed and each component): + N(0, σ²), σ = sqrt((0.01 |v|)² + 0.025²) m/s
+//   (ADV accuracy of the seed paper: 1 %, ± 2.5 cm/s), σ stated as the records' uncertainty;
+//   fluctuations, counts, grids and particle series are written without noise.
+// The noise is seeded (std::mt19937_64, std::normal_distribution) and described in the file's
+// root attributes (noise_model, noise_seed, noise_scale, synth_effect, synth_magnitude).
+#include <cstdint>
+#include <string>
+
+#include "armorflow/analysis/MeasuredData.hpp"
+#include "armorflow/analysis/ModelRunner.hpp"
+#include "armorflow/analysis/SimulatedRecords.hpp"
+#include "armorflow/common/Config.hpp"
+
+namespace armorflow::analysis {
+
+struct SynthOptions {
+  std::string effectKey;     // any number key of the schema (ParameterSpace.hpp)
+  double magnitude = 0;      // its value in this run
+  std::uint64_t seed = 1;
+  double noiseScale = 1.0;   // 0: no noise added (the uncertainty is still stated)
+  std::string runDir;        // where the model runs
+  std::string caseName;      // case name of the records ("" = run.name)
+  ExtractOptions extract;    // which records (its caseName is replaced by the above)
+};
+
+// Adds the ADV noise to every probe mean and sets the uncertainty (exposed for tests).
+void addProbeNoise(MeasuredData& d, std::uint64_t seed, double scale);
+
+// Checks the key, runs the model, extracts and adds noise. Error(Config) for a bad key or value,
+// Error(ChildFailed) with the run's message if the run fails.
+MeasuredData synthesize(const config::Document& base, const SynthOptions& options,
+                        ModelRunner& runner);
+
+}  // namespace armorflow::analysis

@@ -1,0 +1,73 @@
+// `armorflow synth CONFIG --effect KEY --magnitude X --seed N --out FILE`: runs the model with
+// KEY = X and writes its records as measured data with the flume's ADV noise
+// (docs/calibration.md "Synthetic data"), for tests and demos of calibration and diagnosis.
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include "Subcommands.hpp"
+#include "armorflow/analysis/MeasuredFile.hpp"
+#include "armorflow/analysis/ParameterSpace.hpp"
+#include "armorflow/analysis/Synthesis.hpp"
+#include "armorflow/common/Config.hpp"
+
+namespace armorflow::app {
+namespace {
+using namespace armorflow::analysis;
+
+struct SynthArgs {
+  std::string config, effect, out, runDir, caseName;
+  double magnitude = 0, noiseScale = 1.0, grid = 0.005;
+  std::uint64_t seed = 1;
+  std::vector<double> thresholds{0.25, 0.5, 1.0};
+  std::vector<std::string> sets;
+  bool particles = false;
+};
+
+}  // namespace
+
+Subcommand addSynthCommand(CLI::App& app) {
+  auto a = std::make_shared<SynthArgs>();
+  auto* c = app.add_subcommand("synth", "run the model with KEY = X and write its records as measured "
+                                        "data with ADV noise (docs/calibration.md)");
+  c->add_option("config", a->config, "configuration file (YAML)")->required();
+  c->add_option("--effect", a->effect, "the config key to set (any number key; list items as flow.steps[1].velocity)")
+      ->required();
+  c->add_option("--magnitude", a->magnitude, "its value")->required();
+  c->add_option("--seed", a->seed, "seed of the measurement noise")->required();
+  c->add_option("--out", a->out, "measured-data file to write (.h5)")->required();
+  c->add_option("--run-dir", a->runDir, "where the model runs (default: FILE without .h5 + '-run')");
+  c->add_option("--noise-scale", a->noiseScale, "factor on the noise (0: none; the uncertainty is still stated)")
+      ->capture_default_str();
+  c->add_option("--case", a->caseName, "case name of the records (default: run.name)");
+  c->add_option("--grid", a->grid, "height-difference grid spacing in m (0: none)")->capture_default_str();
+  c->add_option("--thresholds", a->thresholds, "displacement thresholds in Dn50")->delimiter(',')->capture_default_str();
+  c->add_flag("--particles", a->particles, "also every stone's time series");
+  c->add_option("--set", a->sets, "override a key of CONFIG (repeatable)");
+
+  auto run = [a]() -> int {
+    const auto base = config::Document::load(a->config, a->sets);
+    SynthOptions o;
+    o.effectKey = a->effect;
+    o.magnitude = a->magnitude;
+    o.seed = a->seed;
+    o.noiseScale = a->noiseScale;
+    std::filesystem::path out(a->out);
+    o.runDir = a->runDir.empty() ? (out.parent_path() / (out.stem().string() + "-run")).string() : a->runDir;
+    o.caseName = a->caseName;
+    o.extract.gridSpacing = a->grid;
+    o.extract.thresholds = a->thresholds;
+    o.extract.allParticles = a->particles;
+    ProcessRunner runner(selfExecutable());
+    const MeasuredData d = synthesize(base, o, runner);
+    writeMeasured(d, a->out);
+    std::cout << a->out << ": synthetic data with " << a->effect << " = " << exactText(a->magnitude)
+              << " (noise seed " << a->seed << ", scale " << a->noiseScale << "): " << d.probes.size()
+              << " probe records, " << d.counts.size() << " count records, " << d.heightDifferences.size()
+              << " grids, " << d.particles.size() << " particle series; model run in " << o.runDir << "\n";
+    return 0;
+  };
+  return {c, run};
+}
+
+}  // namespace armorflow::app
