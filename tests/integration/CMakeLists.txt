@@ -15,3 +15,5 @@ armorflow_add_test(NAME test_integration_swap SOURCES test_swap.cpp LABELS integ
 add_dependencies(test_integration_swap armorflow dem_service)
 armorflow_add_test(NAME test_integration_message_limits SOURCES test_message_limits.cpp LABELS integration TIMEOUT 300)
 add_dependencies(test_integration_message_limits armorflow dem_service cfd_service)
+armorflow_add_test(NAME test_integration_paraview SOURCES test_paraview.cpp LABELS integration TIMEOUT 300)
+add_dependencies(test_integration_paraview armorflow dem_service cfd_service)

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
+#include <map>
 #include <optional>
 #include <sstream>
 
@@ -117,6 +119,27 @@ void writeArray(hid_t group, const NamedArray& a, const std::vector<hsize_t>& di
   if (dims.empty() || dims[0] > 0) check(H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + a.name, file);
   attrString(ds, "unit", a.unit);
   attrString(ds, "location", a.location);
+  H5Dclose(ds);
+  H5Sclose(sp);
+}
+
+// /xdmf/vertices_<n>: 0 .. n-1, the connectivity of n points as n vertex cells in results.xmf.
+std::string vertexIndexPath(std::size_t n) { return "/xdmf/vertices_" + std::to_string(n); }
+void writeVertexIndex(hid_t file, std::size_t n, const std::string& fileName) {
+  if (n == 0 || H5Lexists(file, vertexIndexPath(n).c_str(), H5P_DEFAULT) > 0) return;
+  if (H5Lexists(file, "xdmf", H5P_DEFAULT) <= 0)
+    H5Gclose(checkId(H5Gcreate2(file, "xdmf", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                     "create group /xdmf", fileName));
+  std::vector<std::uint64_t> index(n);
+  for (std::size_t i = 0; i < n; ++i) index[i] = i;
+  const hsize_t dims[1] = {n};
+  hid_t sp = H5Screate_simple(1, dims, nullptr);
+  hid_t ds = checkId(H5Dcreate2(file, vertexIndexPath(n).c_str(), H5T_NATIVE_UINT64, sp,
+                                H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                     "create " + vertexIndexPath(n), fileName);
+  check(H5Dwrite(ds, H5T_NATIVE_UINT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, index.data()),
+        "write " + vertexIndexPath(n), fileName);
+  attrString(ds, "unit", "1 (point index: the vertex cells of results.xmf)");
   H5Dclose(ds);
   H5Sclose(sp);
 }
@@ -472,6 +495,8 @@ void RunOutput::writeSnapshot(double time, std::uint64_t step, int stage,
   update([&](long id) {
     writeBuffers(id);
     const hid_t f = static_cast<hid_t>(id);
+    writeVertexIndex(f, info.particles, h5Path_);  // for results.xmf
+    writeVertexIndex(f, info.balls, h5Path_);
     hid_t snaps = H5Gopen2(f, "snapshots", H5P_DEFAULT);
     if (H5Lexists(snaps, name.c_str(), H5P_DEFAULT) > 0) H5Ldelete(snaps, name.c_str(), H5P_DEFAULT);
     const std::string target = "snapshots/" + name + ".h5";
@@ -485,6 +510,7 @@ void RunOutput::writeSnapshot(double time, std::uint64_t step, int stage,
 
 void RunOutput::writeXdmf() const {
   std::ostringstream x;
+  x << std::setprecision(17);  // times and grid geometry exactly as in results.h5
   const auto& c = grid_.counts;
   x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
     << "<Xdmf Version=\"3.0\">\n <Domain>\n";
@@ -496,7 +522,8 @@ void RunOutput::writeXdmf() const {
   };
   auto attrType = [](const std::vector<std::uint64_t>& dims, bool cell) {
     const std::size_t rank = cell ? 3 : 1;
-    return dims.size() > rank && dims.back() == 3 ? "Vector" : "Scalar";
+    if (dims.size() <= rank) return "Scalar";
+    return dims.back() == 3 ? "Vector" : "Matrix";  // Matrix: n components (the quaternion)
   };
   x << "  <Grid Name=\"fluid\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
   for (const auto& s : snapshots_) {
@@ -511,8 +538,14 @@ void RunOutput::writeXdmf() const {
       << "     <DataItem Dimensions=\"3\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">"
       << grid_.spacing.z() << " " << grid_.spacing.y() << " " << grid_.spacing.x()
       << "</DataItem>\n    </Geometry>\n";
+    // Names as in the solver groups; one that both solvers write (porosity) is qualified by
+    // the solver ("dem_porosity", "cfd_porosity"), else ParaView shows only one of them.
+    std::map<std::string, int> uses;
+    for (const auto& a : s.fluidArrays) ++uses[a.first.substr(a.first.find('/') + 1)];
     for (const auto& [name, dims] : s.fluidArrays) {
-      x << "    <Attribute Name=\"" << name.substr(name.find('/') + 1) << "\" AttributeType=\""
+      std::string label = name.substr(name.find('/') + 1);
+      if (uses[label] > 1) label = name.substr(0, name.find('/')) + "_" + label;
+      x << "    <Attribute Name=\"" << label << "\" AttributeType=\""
         << attrType(dims, true) << "\" Center=\"Cell\">\n";
       items(s.group, name, dims, false);
       x << "    </Attribute>\n";
@@ -524,8 +557,12 @@ void RunOutput::writeXdmf() const {
                        const std::vector<std::pair<std::string, std::vector<std::uint64_t>>>& arrays,
                        const SnapshotInfo& s) {
     x << "   <Grid Name=\"" << gridName << "\" GridType=\"Uniform\">\n    <Time Value=\"" << s.time
-      << "\"/>\n    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\"/>\n"
-      << "    <Geometry GeometryType=\"XYZ\">\n";
+      << "\"/>\n    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n
+      << "\" NodesPerElement=\"1\">\n";
+    // One vertex cell per point: the Xdmf3 reader makes no cells without the connectivity.
+    x << "      <DataItem Dimensions=\"" << n << "\" NumberType=\"UInt\" Precision=\"8\" "
+      << "Format=\"HDF\">results.h5:" << vertexIndexPath(n) << "</DataItem>\n"
+      << "    </Topology>\n    <Geometry GeometryType=\"XYZ\">\n";
     items(s.group, std::string("dem/") + posName, {n, 3}, false);
     x << "    </Geometry>\n";
     for (const auto& [name, dims] : arrays) {
