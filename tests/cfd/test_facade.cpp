@@ -119,6 +119,12 @@ TEST(Probes, TrilinearExactForLinearFieldsAndRecordedEveryStep) {
   f.advance(0.01);
   EXPECT_EQ(f.probeHistory().size(), before + 4);
   EXPECT_DOUBLE_EQ(f.probeHistory().back().time, 0.02);
+  // Off (as the CFD service runs it): cleared, and nothing recorded by later steps.
+  f.setProbeHistoryEnabled(false);
+  EXPECT_TRUE(f.probeHistory().empty());
+  f.advance(0.01);
+  EXPECT_TRUE(f.probeHistory().empty());
+  EXPECT_EQ(f.sampleProbes().size(), 2u);
 }
 
 TEST(StableTimeStep, CourantAndViscousLimits) {

@@ -37,6 +37,7 @@ SetupReply CfdService::setup(const RunSetup& s) {
   settings.viscosity = s.fluidViscosity;
   settings.gravity = s.gravity;
   solver_ = std::make_unique<cfd::FlowSolver>(settings, s.grid);
+  solver_->setProbeHistoryEnabled(false);  // probes go to the coupler every step (soak: no growth)
   solver_->setTime(s.startTime);
 
   const auto forceDoc = config::Document::fromString(s.forceConfigYaml, "coupling.forces (from the coupler)");

@@ -107,6 +107,7 @@ struct FlowSolver::Impl {
   long clamped = 0;
   Vec3 applied{0, 0, 0}, dropped{0, 0, 0};
   std::vector<ProbeSample> history;
+  bool recordHistory = true;
   double lastMaxDiv = 0.0;
   int lastPressureIters = 0;
 
@@ -1810,8 +1811,10 @@ StepReport FlowSolver::advance(double dt) {
   m.simTime += dt;
   rep.time = m.simTime;
   m.lastMaxDiv = m.maxDivergence();
-  auto s = sampleProbes();
-  m.history.insert(m.history.end(), s.begin(), s.end());
+  if (m.recordHistory && !m.set.probes.empty()) {
+    auto s = sampleProbes();
+    m.history.insert(m.history.end(), s.begin(), s.end());
+  }
   return rep;
 }
 
@@ -1854,8 +1857,10 @@ SteadyReport FlowSolver::solveSteady(int maxIter, double tol) {
   m.checkFinite("after steady solve");
   m.lastMaxDiv = m.maxDivergence();
   rep.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  auto s = sampleProbes();
-  m.history.insert(m.history.end(), s.begin(), s.end());
+  if (m.recordHistory && !m.set.probes.empty()) {
+    auto s = sampleProbes();
+    m.history.insert(m.history.end(), s.begin(), s.end());
+  }
   return rep;
 }
 
@@ -2016,6 +2021,10 @@ std::vector<ProbeSample> FlowSolver::sampleProbes() const {
   return out;
 }
 const std::vector<ProbeSample>& FlowSolver::probeHistory() const { return impl_->history; }
+void FlowSolver::setProbeHistoryEnabled(bool on) {
+  impl_->recordHistory = on;
+  if (!on) std::vector<ProbeSample>().swap(impl_->history);
+}
 
 double FlowSolver::maxDivergence() const { return impl_->maxDivergence(); }
 long FlowSolver::clampedPorosityCount() const { return impl_->clamped; }

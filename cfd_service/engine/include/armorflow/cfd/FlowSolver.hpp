@@ -99,6 +99,9 @@ class FlowSolver {
   std::vector<ProbeSample> sampleProbes() const;
   // Samples recorded after every advance() (and at the end of solveSteady()).
   const std::vector<ProbeSample>& probeHistory() const;
+  // Recording on (default) or off (clears it): a service that sends sampleProbes() to its
+  // coupler keeps no history, so a long run does not grow by a sample per step.
+  void setProbeHistoryEnabled(bool on);
 
   // 1/s: max over fluid cells of |div(eps u) + d eps/dt| after the last iteration.
   double maxDivergence() const;
