@@ -1,5 +1,5 @@
 find_package(benchmark QUIET)
-foreach(area transport dem cfd coupling)
+foreach(area transport dem cfd coupling security)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

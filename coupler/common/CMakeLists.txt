@@ -2,6 +2,7 @@ add_library(armorflow_common
   src/Log.cpp
   src/Config.cpp
   src/Endpoint.cpp
+  src/CurveKeyFile.cpp
   src/Memory.cpp)
 add_library(armorflow::common ALIAS armorflow_common)
 target_include_directories(armorflow_common PUBLIC include)

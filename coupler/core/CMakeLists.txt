@@ -4,6 +4,7 @@
 find_package(ZLIB REQUIRED)
 add_library(armorflow_coupling
   src/RunSettings.cpp
+  src/SecuritySettings.cpp
   src/EngineSchemas.cpp
   src/TimeStepPlanner.cpp
   src/PreflowMonitor.cpp

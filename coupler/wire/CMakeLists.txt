@@ -6,7 +6,11 @@ add_library(armorflow_wire
   src/MessageLimit.cpp
   src/ServiceLoop.cpp
   src/PeerLink.cpp
-  src/ServiceMain.cpp)
+  src/ServiceMain.cpp
+  src/Curve.cpp
+  src/AccessLog.cpp
+  src/ZapHandler.cpp
+  src/ConnectionMonitor.cpp)
 add_library(armorflow::wire ALIAS armorflow_wire)
 target_include_directories(armorflow_wire PUBLIC include)
 target_link_libraries(armorflow_wire

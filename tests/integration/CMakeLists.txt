@@ -17,3 +17,5 @@ armorflow_add_test(NAME test_integration_message_limits SOURCES test_message_lim
 add_dependencies(test_integration_message_limits armorflow dem_service cfd_service)
 armorflow_add_test(NAME test_integration_paraview SOURCES test_paraview.cpp LABELS integration TIMEOUT 300)
 add_dependencies(test_integration_paraview armorflow dem_service cfd_service)
+armorflow_add_test(NAME test_integration_security SOURCES test_security.cpp LABELS integration TIMEOUT 300)
+add_dependencies(test_integration_security armorflow dem_service cfd_service)

@@ -95,15 +95,18 @@ TEST(Network, ServicesInTwoNetworkNamespacesJoinedByVeth) {
   const std::string dir = tempDir("netns");
   const std::string demEp = "tcp://" + demHost + ":" + std::to_string(port(5));
   const std::string cfdEp = "tcp://" + cfdHost + ":" + std::to_string(port(6));
-  Proc dem = spawn(with(inA, {bin("dem_service"), "--listen", demEp}), dir + "/dem.out", dir + "/dem.err");
-  Proc cfd = spawn(with(inB, {bin("cfd_service"), "--listen", cfdEp}), dir + "/cfd.out", dir + "/cfd.err");
+  // Plain on purpose (this test is about the transport; test_security.cpp runs it with CURVE):
+  // non-loopback endpoints need the explicit opt-out on both sides.
+  Proc dem = spawn(with(inA, {bin("dem_service"), "--listen", demEp, "--allow-plain-remote"}), dir + "/dem.out", dir + "/dem.err");
+  Proc cfd = spawn(with(inB, {bin("cfd_service"), "--listen", cfdEp, "--allow-plain-remote"}), dir + "/cfd.out", dir + "/cfd.err");
   EXPECT_TRUE(waitFor(dir + "/dem.err", "listening on " + demEp, 10s)) << readFile(dir + "/dem.err");
   EXPECT_TRUE(waitFor(dir + "/cfd.err", "listening on " + cfdEp, 10s)) << readFile(dir + "/cfd.err");
   const auto r = run(with(inA, {bin("armorflow"), "run", src("tests/integration/configs/tiny.yaml"),
                                 "--out", dir + "/run", "--set", "services.dem.launch=false",
                                 "--set", "services.dem.endpoint=" + demEp, "--set",
                                 "services.cfd.launch=false", "--set",
-                                "services.cfd.endpoint=" + cfdEp}),
+                                "services.cfd.endpoint=" + cfdEp, "--set", "security.curve=off",
+                                "--set", "security.allow_plain_remote=true"}),
                      dir);
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(waitExit(dem, 10s).value_or(-1), 0) << readFile(dir + "/dem.err");

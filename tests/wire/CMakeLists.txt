@@ -3,3 +3,5 @@ armorflow_add_test(NAME test_wire_channel SOURCES test_channel.cpp LIBS armorflo
                    LABELS unit TIMEOUT 120)
 armorflow_add_test(NAME test_wire_message_limit SOURCES test_message_limit.cpp LIBS armorflow::wire
                    LABELS unit TIMEOUT 120)
+armorflow_add_test(NAME test_wire_curve SOURCES test_curve.cpp LIBS armorflow::wire
+                   LABELS integration TIMEOUT 120)

@@ -24,6 +24,7 @@
 #include "armorflow/wire/MessageLimit.hpp"
 #include "armorflow/wire/PeerLink.hpp"
 #include "CouplerState.hpp"
+#include "CouplerSecurity.hpp"
 
 namespace armorflow::coupler {
 namespace fs = std::filesystem;
@@ -101,6 +102,7 @@ class Group {
   Logger log_;
   zmq::context_t ctx_{1};
   coupling::ProcessGroup children_;
+  CouplerSecurity security_;
   std::unique_ptr<PeerLink> dem_, cfd_;
   std::unique_ptr<coupling::RunOutput> out_;
   SetupReply demSetup_, cfdSetup_;
@@ -142,6 +144,7 @@ PeerOptions Group::peerOptions(const coupling::ServiceSettings& svc, Role role,
   p.maxMessageBytes = messageLimit(s_);
   p.stop = o_.stop;
   if (launched) p.liveness = [this, childIndex] { return children_.deathOf(childIndex); };
+  p.curve = security_.client(role);
   return p;
 }
 
@@ -160,6 +163,7 @@ void Group::start() {
       fs::rename(log, fs::path(o_.runDir) / "logs" / (svc->name + "." + std::to_string(n) + ".log"));
     }
   }
+  security_ = prepareSecurity(s_, o_.runDir, log_);  // before any launch (docs/security.md)
   auto prepare = [&](coupling::ServiceSettings svc, Role role) {
     if (svc.endpoint == "auto") svc.endpoint = autoEndpoint(o_.runDir, role == Role::Dem ? "dem" : "cfd");
     std::size_t index = 0;
@@ -170,6 +174,7 @@ void Group::start() {
       argv.push_back(svc.endpoint);
       const std::string logFile = (fs::path(o_.runDir) / "logs" / (svc.name + ".log")).string();
       ::setenv("ARMORFLOW_MAX_MESSAGE_BYTES", std::to_string(messageLimit(s_)).c_str(), 1);
+      security_.prepareChild(role);
       index = children_.launch(svc.name, argv, logFile);
       log_.info("launched " + svc.name + " (pid " + std::to_string(children_.child(index).pid) +
                 ") on " + svc.endpoint + ", log " + logFile);

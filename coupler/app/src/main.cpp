@@ -15,6 +15,7 @@
 #include "armorflow/common/Memory.hpp"
 #include "armorflow/coupler/Conductor.hpp"
 #include "armorflow/coupling/RunSettings.hpp"
+#include "armorflow/wire/Curve.hpp"
 #include "Subcommands.hpp"
 
 namespace {
@@ -59,6 +60,14 @@ int main(int argc, char** argv) {
   resume->add_option("run_dir", resumeDir, "the run directory")->required()->check(CLI::ExistingDirectory);
 
   auto* schema = app.add_subcommand("schema", "print every configuration key as a Markdown table");
+
+  std::string keyDir, keyName = "coupler";
+  auto* keygen = app.add_subcommand(
+      "keygen", "write a CURVE key pair: DIR/NAME.key (public) and DIR/NAME.key_secret (mode "
+                "0600) for authenticated, encrypted connections (docs/security.md)");
+  keygen->add_option("--out", keyDir, "folder of the key files (created with mode 0700)")->required();
+  keygen->add_option("--name", keyName, "name of the pair: coupler, dem_service, cfd_service, ...")
+      ->capture_default_str();
   // measured, calibrate, synth: each in its own source file (Subcommands.hpp).
   const armorflow::app::Subcommand more[] = {armorflow::app::addMeasuredCommand(app),
                                              armorflow::app::addCalibrateCommand(app),
@@ -76,6 +85,13 @@ int main(int argc, char** argv) {
       if (m.command->parsed()) return m.run();
     if (schema->parsed()) {
       std::cout << armorflow::coupling::runSchema("armorflow").reference("Configuration keys");
+      return 0;
+    }
+    if (keygen->parsed()) {
+      const auto f = armorflow::wire::writeCurveKeyPair(keyDir, keyName);
+      std::cout << "public key " << f.publicKey << "\n  " << f.publicFile << "\n  " << f.secretFile
+                << " (secret, mode 0600)\nAdmit it on a service: cat " << f.publicFile
+                << " >> authorized_keys\n";
       return 0;
     }
     if (resume->parsed()) configPath = (std::filesystem::path(resumeDir) / "config.yaml").string();

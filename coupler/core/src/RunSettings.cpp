@@ -102,6 +102,7 @@ config::Schema runSchema(const std::string& cfdSolver) {
 
   s.merge(serviceSchema("dem_service", false), "services.dem");
   s.merge(serviceSchema("cfd_service", true), "services.cfd");
+  addSecuritySchema(s);
 
   s.number("output.interval", 0.5, 0.0, 1e6, "s", "simulated time between output snapshots");
   s.boolean("output.fields", true, "write the fluid fields at each output");
@@ -223,6 +224,7 @@ RunSettings readValidated(const config::Document& doc, const config::Schema& sch
   if (r.dem.endpoint != "auto" && r.dem.endpoint == r.cfd.endpoint)
     throw configError(c.where("services.cfd.endpoint") + ": key 'services.cfd.endpoint' = '" +
                       r.cfd.endpoint + "': the same endpoint as services.dem.endpoint");
+  r.security = readSecuritySettings(c, r.dem, r.cfd);
 
   r.outputInterval = c.number("output.interval");
   r.outputFields = c.boolean("output.fields");

@@ -7,13 +7,9 @@
 #include "armorflow/common/Error.hpp"
 
 namespace armorflow::wire {
-namespace {
-std::atomic<int> g_monitorId{0};
-}
 
 Channel::Channel(zmq::context_t& ctx, const std::string& endpoint, Mode mode, ChannelOptions opt)
-    : endpoint_(endpoint), opt_(std::move(opt)), socket_(ctx, zmq::socket_type::dealer),
-      monitor_(ctx, zmq::socket_type::pair) {
+    : endpoint_(endpoint), opt_(std::move(opt)), socket_(ctx, zmq::socket_type::dealer) {
   ctx_.peer = opt_.peerName;
   socket_.set(zmq::sockopt::linger, opt_.lingerMs);
   socket_.set(zmq::sockopt::maxmsgsize, opt_.maxMessageBytes);
@@ -21,13 +17,21 @@ Channel::Channel(zmq::context_t& ctx, const std::string& endpoint, Mode mode, Ch
   // A send never blocks for long: with no connected peer (it vanished) it fails after 2 s.
   socket_.set(zmq::sockopt::sndtimeo, 2000);
   socket_.set(zmq::sockopt::rcvhwm, 16);
+  if (opt_.curve.enabled) {
+    // Before bind/connect: the mechanism is fixed when a connection starts.
+    const CurveOptions& c = opt_.curve;
+    socket_.set(zmq::sockopt::curve_server, c.server ? 1 : 0);
+    socket_.set(zmq::sockopt::curve_secretkey, c.secretKey);
+    socket_.set(zmq::sockopt::curve_publickey, c.publicKey);
+    if (!c.server) socket_.set(zmq::sockopt::curve_serverkey, c.serverKey);
+    // The ZAP domain only names the requests; every CURVE request goes to the ZAP handler.
+    if (c.server) socket_.set(zmq::sockopt::zap_domain, "armorflow");
+    // A client that opens a connection and stalls is dropped after 10 s.
+    socket_.set(zmq::sockopt::handshake_ivl, 10000);
+  }
   // Monitor first, so no connection event is missed.
-  const std::string mon = "inproc://armorflow-monitor-" + std::to_string(g_monitorId++);
-  const int rc = zmq_socket_monitor(socket_.handle(), mon.c_str(),
-                                    ZMQ_EVENT_CONNECTED | ZMQ_EVENT_ACCEPTED |
-                                        ZMQ_EVENT_DISCONNECTED);
-  if (rc != 0) throw Error(ExitCode::Internal, "zmq_socket_monitor failed");
-  monitor_.connect(mon);
+  monitor_ =
+      std::make_unique<ConnectionMonitor>(ctx, socket_, opt_.curve.server ? opt_.access : nullptr);
   try {
     if (mode == Mode::Bind)
       socket_.bind(endpoint);
@@ -39,34 +43,10 @@ Channel::Channel(zmq::context_t& ctx, const std::string& endpoint, Mode mode, Ch
   }
 }
 
-Channel::~Channel() {
-  zmq_socket_monitor(socket_.handle(), nullptr, 0);
-}
+Channel::~Channel() { monitor_.reset(); }
 
-void Channel::pollMonitor() {
-  while (true) {
-    zmq::message_t ev;
-    if (!monitor_.recv(ev, zmq::recv_flags::dontwait)) return;
-    std::uint16_t event = 0;
-    if (ev.size() >= sizeof(event)) std::memcpy(&event, ev.data(), sizeof(event));
-    zmq::message_t addr;
-    (void)monitor_.recv(addr, zmq::recv_flags::dontwait);
-    if (event == ZMQ_EVENT_CONNECTED || event == ZMQ_EVENT_ACCEPTED) {
-      connected_ = true;  // a reconnect after a loss does not undo the loss
-    } else if (event == ZMQ_EVENT_DISCONNECTED && connected_) {
-      lost_ = true;
-    }
-  }
-}
-
-bool Channel::peerLost() {
-  pollMonitor();
-  return lost_;
-}
-bool Channel::everConnected() {
-  pollMonitor();
-  return connected_;
-}
+bool Channel::peerLost() { return monitor_->lost(); }
+bool Channel::everConnected() { return monitor_->everConnected(); }
 
 void Channel::send(Message m) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -90,10 +70,7 @@ std::optional<Message> Channel::receive(std::chrono::milliseconds timeout) {
     if (e.num() == EINTR) return std::nullopt;  // a signal: the caller checks its stop flag
     throw;
   }
-  if (!(item.revents & ZMQ_POLLIN)) {
-    pollMonitor();
-    return std::nullopt;
-  }
+  if (!(item.revents & ZMQ_POLLIN)) return std::nullopt;
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<zmq::message_t> frames;
   while (true) {

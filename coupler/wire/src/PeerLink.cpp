@@ -11,6 +11,8 @@ ChannelOptions channelOptions(const PeerOptions& o) {
   c.self = Role::Coupler;
   c.peerName = o.name + " (" + o.endpoint + ")";
   c.maxMessageBytes = o.maxMessageBytes;
+  c.curve = o.curve;
+  c.curve.server = false;
   return c;
 }
 double secondsSince(std::chrono::steady_clock::time_point t) {
@@ -29,7 +31,15 @@ void PeerLink::send(Body body, std::uint64_t step, double time) {
   m.header.time = time;
   m.body = std::move(body);
   const bool isPing = std::holds_alternative<Heartbeat>(m.body);
-  channel_.send(std::move(m));
+  // A refused connection has no pipe left: a send would wait for the send timeout and then
+  // report less than the refusal.
+  checkHandshake();
+  try {
+    channel_.send(std::move(m));
+  } catch (const Error&) {
+    checkHandshake();
+    throw;
+  }
   lastSent_ = std::chrono::steady_clock::now();
   if (!isPing) {
     if (!awaiting_) lastHeard_ = lastSent_;  // the silence clock starts with the request
@@ -44,6 +54,7 @@ void PeerLink::checkAlive() {
     if (auto dead = opt_.liveness())
       throw Error(ExitCode::ChildFailed, opt_.name + " " + *dead);
   }
+  checkHandshake();
   if (channel_.peerLost())
     throw Error(ExitCode::Peer, opt_.name + " at " + opt_.endpoint +
                                     " dropped the connection (it crashed, or sent a frame larger "
@@ -86,6 +97,39 @@ Message PeerLink::awaitAny() {
   while (true) {
     if (auto m = poll(std::chrono::milliseconds(50))) return std::move(*m);
   }
+}
+
+// A refused hand-shake ends the run at once (not after the start-up timeout), naming the cause.
+// Only failures before any successful hand-shake count: a connection lost later is reported
+// as a dropped connection (checkAlive).
+void PeerLink::checkHandshake() const {
+  const auto f = channel_.handshakeFailure();
+  if (!f || channel_.handshakeSucceeded()) return;
+  const bool mismatch = f->event == ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL &&
+                        f->value == ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH;
+  const bool zap = f->event == ZMQ_EVENT_HANDSHAKE_FAILED_AUTH;
+  const std::string who = opt_.name + " at " + opt_.endpoint;
+  if (!opt_.curve.enabled && !mismatch && !zap)
+    throw peerError(who + " failed the ZeroMQ hand-shake: " + describeHandshakeFailure(*f) +
+                    ". If it requires CURVE, set security.curve: on and the key files "
+                    "(docs/security.md)");
+  if (zap)
+    throw peerError(fmt() << who << " refused the coupler's CURVE key " << opt_.curve.publicKey
+                          << " (ZAP status " << f->value
+                          << "): add the coupler's public key file to the service's "
+                             "--authorized-keys file (docs/security.md)");
+  if (mismatch && opt_.curve.enabled)
+    throw peerError(who + " does not use CURVE (" + describeHandshakeFailure(*f) +
+                    "): start it with --curve-secret FILE --authorized-keys FILE "
+                    "(docs/security.md)");
+  if (mismatch)
+    throw peerError(who + " requires CURVE, but the coupler connects without it (" +
+                    describeHandshakeFailure(*f) +
+                    "): set security.curve: on and the key files (docs/security.md)");
+  throw peerError(fmt() << "the CURVE hand-shake with " << who << " failed: "
+                        << describeHandshakeFailure(*f) << ". Check that the public key the "
+                        << "coupler expects for it (" << opt_.curve.serverKey
+                        << ") belongs to the service's --curve-secret (docs/security.md)");
 }
 
 Error PeerLink::unexpected(const char* expected, const Message& m) const {

@@ -3,10 +3,12 @@
 #include <future>
 #include <thread>
 
+#include "armorflow/common/Endpoint.hpp"
 #include "armorflow/common/Error.hpp"
 #include "armorflow/common/Log.hpp"
 #include "armorflow/wire/Channel.hpp"
 #include "armorflow/wire/MessageLimit.hpp"
+#include "armorflow/wire/ZapHandler.hpp"
 
 namespace armorflow::wire {
 
@@ -68,13 +70,37 @@ void checkFrameLimit(const ServiceOptions& opt, std::uint64_t cells, std::uint64
 
 int runService(const ServiceOptions& opt, SolverHandler& handler) {
   Logger log(opt.name);
+  if (!opt.curve.enabled && !opt.allowPlainRemote && !isLoopbackEndpoint(opt.endpoint))
+    throw configError("refusing to listen on " + opt.endpoint +
+                      " without CURVE: it is not a loopback endpoint, so anyone who can reach it "
+                      "could drive the solver and read its data. Give --curve-secret FILE and "
+                      "--authorized-keys FILE (armorflow keygen, docs/security.md), or "
+                      "--allow-plain-remote to accept that");
   zmq::context_t ctx(1);
+  // CURVE: the ZAP handler is bound before the socket (libzmq admits everyone without one).
+  std::unique_ptr<AccessLog> ownAccess;
+  std::unique_ptr<ZapHandler> zap;
+  AccessLog* access = opt.access;
+  if (opt.curve.enabled) {
+    requireCurve(opt.name);
+    if (!access) access = (ownAccess = std::make_unique<AccessLog>(opt.name, opt.endpoint)).get();
+    zap = std::make_unique<ZapHandler>(ctx, opt.authorisedKeys, opt.authorisedKeysFile, *access);
+  }
   ChannelOptions co;
   co.self = opt.role;
   co.peerName = "coupler";
   co.maxMessageBytes = opt.maxMessageBytes;
+  co.curve = opt.curve;
+  co.curve.server = true;
+  co.access = access;
   Channel ch(ctx, opt.endpoint, Channel::Mode::Bind, co);
-  log.info("listening on " + opt.endpoint);
+  if (opt.curve.enabled)
+    log.info(fmt() << "listening on " << opt.endpoint << " (CURVE, public key "
+                   << opt.curve.publicKey << "; admits the " << opt.authorisedKeys.size()
+                   << " keys of " << opt.authorisedKeysFile << ")");
+  else
+    log.info("listening on " + opt.endpoint);
+  std::uint64_t received = 0;  // messages from the coupler (a refused client delivers none)
 
   ServiceState state = ServiceState::AwaitHello;
   auto lastHeard = std::chrono::steady_clock::now();
@@ -91,7 +117,7 @@ int runService(const ServiceOptions& opt, SolverHandler& handler) {
 
   while (state != ServiceState::Finished) {
     if (opt.stop && opt.stop->load()) {
-      log.info("stopped by signal");
+      log.info(fmt() << "stopped by signal after " << received << " messages received");
       return static_cast<int>(ExitCode::Interrupted);
     }
     std::optional<Message> in;
@@ -113,6 +139,7 @@ int runService(const ServiceOptions& opt, SolverHandler& handler) {
       continue;
     }
     lastHeard = now;
+    ++received;
     Message& m = *in;
     if (std::holds_alternative<Heartbeat>(m.body)) continue;
     if (!accepted(state, m.body)) {
@@ -124,7 +151,8 @@ int runService(const ServiceOptions& opt, SolverHandler& handler) {
       continue;
     }
     if (std::holds_alternative<Shutdown>(m.body)) {
-      log.info("shutdown: " + std::get<Shutdown>(m.body).reason);
+      log.info(fmt() << "shutdown: " << std::get<Shutdown>(m.body).reason << " (" << received
+                     << " messages received)");
       Message ack;
       ack.header = m.header;
       ack.body = Ack{};

@@ -8,6 +8,7 @@
 #include "armorflow/common/Config.hpp"
 #include "armorflow/common/GridSpec.hpp"
 #include "armorflow/coupling/TimeStepPlanner.hpp"
+#include "armorflow/coupling/SecuritySettings.hpp"
 
 namespace armorflow::coupling {
 
@@ -50,6 +51,7 @@ struct RunSettings {
   double heartbeatTimeout = 10, heartbeatInterval = 0.25, startupTimeout = 30;  // s
   std::int64_t maxMessageBytes = 0;  // 0 = derived from the grid and particle counts
   ServiceSettings dem, cfd;
+  SecuritySettings security;    // CURVE per service connection (docs/security.md)
   double outputInterval = 0.5;  // s simulated
   bool outputFields = true, outputParticles = true;
   double progressInterval = 2.0;  // s wall time between progress lines

@@ -27,6 +27,7 @@ struct PeerOptions {
   // Returns a description if the peer's process is known to be dead ("killed by signal 9").
   std::function<std::optional<std::string>()> liveness;
   const std::atomic<bool>* stop = nullptr;
+  CurveOptions curve;  // the coupler's end (a CURVE client) when enabled
 };
 
 class PeerLink {
@@ -66,6 +67,7 @@ class PeerLink {
 
  private:
   Message awaitAny();
+  void checkHandshake() const;
   armorflow::Error unexpected(const char* expected, const Message& m) const;
   PeerOptions opt_;
   Channel channel_;

@@ -8,6 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "armorflow/common/CurveKeyFile.hpp"
+#include "armorflow/wire/AccessLog.hpp"
+#include "armorflow/wire/Curve.hpp"
 #include "armorflow/wire/Messages.hpp"
 
 namespace armorflow::wire {
@@ -33,6 +36,13 @@ struct ServiceOptions {
   std::chrono::milliseconds idleTimeout{30000};
   std::int64_t maxMessageBytes = 1LL << 31;
   const std::atomic<bool>* stop = nullptr;  // set by a signal handler
+  // CURVE (docs/security.md): the service is the CURVE server and admits only `authorisedKeys`.
+  // Without it, a non-loopback endpoint is refused unless allowPlainRemote.
+  CurveOptions curve;
+  std::vector<AuthorisedKey> authorisedKeys;
+  std::string authorisedKeysFile;  // named in the log
+  bool allowPlainRemote = false;
+  AccessLog* access = nullptr;  // optional: receives the admissions and refusals (tests)
 };
 
 // Protocol states of a service (docs/protocol.md).

@@ -1,6 +1,7 @@
 #pragma once
-// The whole main() of a solver service: command line (--listen ENDPOINT, --idle-timeout S),
-// signal handling, endpoint check, and the protocol loop around `handler`.
+// The whole main() of a solver service: command line (--listen ENDPOINT, --idle-timeout S,
+// --curve-secret FILE --authorized-keys FILE | --allow-plain-remote: docs/security.md), signal
+// handling, endpoint check, and the protocol loop around `handler`.
 #include <string>
 
 #include "armorflow/wire/ServiceLoop.hpp"
