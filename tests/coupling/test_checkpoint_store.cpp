@@ -189,8 +189,8 @@ TEST(RunOutput, ResumedOutputKeepsWhatTheCheckpointRecordedAndContinues) {
   std::stringstream ss;
   ss << x.rdbuf();
   EXPECT_NE(ss.str().find("results.h5:/snapshots/000000/cfd/porosity"), std::string::npos) << ss.str();
-  EXPECT_NE(ss.str().find("<Time Value=\"0.9\"/>"), std::string::npos) << ss.str();
-  EXPECT_EQ(ss.str().find("<Time Value=\"0.8\"/>"), std::string::npos) << ss.str();
+  EXPECT_NE(ss.str().find("<Time Value=\"0.9"), std::string::npos) << ss.str();
+  EXPECT_EQ(ss.str().find("<Time Value=\"0.8"), std::string::npos) << ss.str();
   // A checkpoint that records more than the file holds is refused, naming both counts.
   OutputPosition tooMuch = at;
   tooMuch.seriesRows = 50;

@@ -17,5 +17,10 @@ armorflow_add_test(NAME test_integration_message_limits SOURCES test_message_lim
 add_dependencies(test_integration_message_limits armorflow dem_service cfd_service)
 armorflow_add_test(NAME test_integration_paraview SOURCES test_paraview.cpp LABELS integration TIMEOUT 300)
 add_dependencies(test_integration_paraview armorflow dem_service cfd_service)
+armorflow_add_test(NAME test_integration_checkpoint SOURCES test_checkpoint.cpp LABELS integration TIMEOUT 300)
+add_dependencies(test_integration_checkpoint armorflow dem_service cfd_service)
+armorflow_add_test(NAME test_integration_crash SOURCES test_crash.cpp LIBS armorflow::coupling HDF5::HDF5
+                   LABELS integration TIMEOUT 300)
+add_dependencies(test_integration_crash armorflow dem_service cfd_service)
 armorflow_add_test(NAME test_integration_security SOURCES test_security.cpp LABELS integration TIMEOUT 300)
 add_dependencies(test_integration_security armorflow dem_service cfd_service)

@@ -324,7 +324,6 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
       forces_ = std::move(r->forces);
     }
     cfdCompute_ += r->computeSeconds;
-    if (r->probes) out_->addProbeSample(target, r->probes->velocity, r->probes->pressure);
     lastCfd_ = std::move(*r);
   };
 
@@ -384,6 +383,8 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
   rec.cfdIterations = lastCfd_.iterations;
   rec.cfdMaxVelocity = lastCfd_.maxVelocity;
   rec.wallTime = since(wallStart_);
+  // The probe row goes with the step's row: a step that fails half-way adds neither.
+  if (lastCfd_.probes) out_->addProbeSample(t_, lastCfd_.probes->velocity, lastCfd_.probes->pressure);
   out_->addStep(rec);
   output(false);
   progress(stageName(stage), false);
@@ -712,7 +713,8 @@ RunSummary Group::run() {
     // A numerical failure names its coupling step; any failure after a checkpoint names it.
     if (e.code() == ExitCode::Numerical)
       sum.message += fmt() << " (coupling step " << step_ << ", " << stageName(stage_) << " stage)";
-    if (store_ && !store_->entries().empty()) sum.message += "; " + lastCheckpointText();
+    if (e.code() == ExitCode::Numerical || (store_ && !store_->entries().empty()))
+      sum.message += "; " + lastCheckpointText();
     log_.error(sum.message);
     shutdownPeers(std::string("coupler stopping: ") + e.what());
     children_.stopAll(std::chrono::milliseconds(500));
