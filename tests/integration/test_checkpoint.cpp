@@ -169,6 +169,17 @@ TEST(Checkpoint, ResumeWithoutACheckpointIsRefusedNamingTheManifest) {
   const auto bad = run({bin("armorflow"), "resume", dir + "/nowhere"}, dir, 60s);
   EXPECT_EQ(bad.code, 1) << bad.err;
   EXPECT_NE(bad.err.find("nowhere"), std::string::npos) << bad.err;
+  // A new run into a directory with an earlier run's checkpoints removes them (they would not
+  // match its results.h5), saying so.
+  fs::create_directories(dir + "/again/checkpoints/step-000000007");
+  std::ofstream(dir + "/again/checkpoints/manifest.yaml") << "format: armorflow-checkpoints\n";
+  const auto fresh = run({bin("armorflow"), "run", src("tests/integration/configs/tiny.yaml"), "--out", dir + "/again",
+                          "--set", "flow.steps=[{velocity: 0.3, duration: 0.01}]", "--set", "coupling.preflow.max_time=0.02"},
+                         dir, 60s);
+  EXPECT_EQ(fresh.code, 0) << fresh.err;
+  EXPECT_NE(fresh.err.find("removing the checkpoints of an earlier run in " + dir + "/again/checkpoints"),
+            std::string::npos) << fresh.err;
+  EXPECT_FALSE(fs::exists(dir + "/again/checkpoints"));
 }
 
 TEST(NumericalFailure, NanInTheDemStateStopsTheRunInThatStepAndTheCheckpointStillLoads) {

@@ -189,8 +189,14 @@ void Group::start() {
     out_ = std::make_unique<coupling::RunOutput>(o_.runDir, s_.grid, resumeFrom_->output);
   else
     out_ = std::make_unique<coupling::RunOutput>(o_.runDir, s_.name, s_.grid, doc_.dump());
+  const fs::path ckDir = fs::path(o_.runDir) / "checkpoints";
+  if (!resumeFrom_ && fs::exists(ckDir)) {
+    // A new run in this directory: an earlier run's checkpoints would not match its results.h5.
+    log_.warning("removing the checkpoints of an earlier run in " + ckDir.string());
+    fs::remove_all(ckDir);
+  }
   if (s_.checkpointInterval > 0 || resumeFrom_) {
-    store_ = std::make_unique<coupling::CheckpointStore>((fs::path(o_.runDir) / "checkpoints").string(),
+    store_ = std::make_unique<coupling::CheckpointStore>(ckDir.string(),
                                                          static_cast<std::size_t>(s_.checkpointKeep));
     if (resumeFrom_) store_->dropAfter(resumeFrom_->step);
   }
