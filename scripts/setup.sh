@@ -10,7 +10,7 @@ BUILD=${ARMORFLOW_BUILD_DIR:-$ROOT/build}
 PACKAGES=(
   cmake g++ make pkg-config git
   libeigen3-dev libzmq3-dev cppzmq-dev libprotobuf-dev protobuf-compiler libhdf5-dev
-  libyaml-cpp-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev libnlopt-cxx-dev
+  libyaml-cpp-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev libnlopt-cxx-dev libboost-dev
   python3 python3-h5py python3-numpy python3-matplotlib python3-zmq python3-protobuf
   iproute2 procps
 )

@@ -6,3 +6,12 @@ armorflow_add_test(NAME test_analysis_measured SOURCES test_measured.cpp LIBS ar
 armorflow_add_test(NAME test_analysis_calibration SOURCES test_calibration.cpp LIBS armorflow::analysis
                    LABELS integration TIMEOUT 300)
 add_dependencies(test_analysis_calibration armorflow dem_service cfd_service)
+
+# The diagnosis: its numerics, catalogue and run cache without runs (unit), and on real runs of
+# the tiny cases tests/analysis/configs/{settle,channel}.yaml (integration; about 2 s per run,
+# runs shared between the cases through a cache in the build tree).
+armorflow_add_test(NAME test_analysis_diagnosis_fit SOURCES test_diagnosis_fit.cpp
+                   LIBS armorflow::analysis armorflow::coupling LABELS unit TIMEOUT 60)
+armorflow_add_test(NAME test_analysis_diagnose SOURCES test_diagnose.cpp LIBS armorflow::analysis
+                   LABELS integration TIMEOUT 300)
+add_dependencies(test_analysis_diagnose armorflow dem_service cfd_service)

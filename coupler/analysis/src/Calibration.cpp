@@ -31,20 +31,6 @@ const std::map<std::string, nlopt::algorithm>& algorithms() {
   return a;
 }
 
-// The measured records that the fitted quantities use.
-MeasuredData subsetFor(const MeasuredData& m, const std::vector<Quantity>& fit) {
-  MeasuredData d;
-  d.source = m.source;
-  auto has = [&](Quantity q) { return std::find(fit.begin(), fit.end(), q) != fit.end(); };
-  for (const auto& p : m.probes)
-    if ((has(Quantity::MeanSpeed) && p.meanSpeed) || (has(Quantity::MeanVelocity) && p.meanVelocity))
-      d.probes.push_back(p);
-  if (has(Quantity::DisplacedCount)) d.counts = m.counts;
-  if (has(Quantity::HeightDifference)) d.heightDifferences = m.heightDifferences;
-  if (has(Quantity::ParticlePosition) || has(Quantity::ParticleVelocity)) d.particles = m.particles;
-  return d;
-}
-
 std::string stopText(nlopt::result r) {
   switch (r) {
     case nlopt::SUCCESS: return "success";
@@ -105,47 +91,49 @@ std::string fmt(double v, int prec = 6) {
 
 }  // namespace
 
-void prepareCalibration(const config::Document& base, const MeasuredData& measured,
-                        CalibrationOptions& o) {
-  if (o.parameters.empty()) throw Error(ExitCode::Usage, "calibrate: give at least one --key KEY=LOWER:UPPER");
-  std::set<std::string> seen;
-  for (auto& p : o.parameters) {
-    if (!seen.insert(p.key).second) throw Error(ExitCode::Usage, "calibrate: --key " + p.key + " given twice");
-    checkParameter(p, base);
-  }
-  if (!algorithms().count(o.algorithm)) {
-    std::string names;
-    for (const auto& [n, a] : algorithms()) names += (names.empty() ? "" : ", ") + n;
-    throw Error(ExitCode::Usage, "calibrate: unknown algorithm '" + o.algorithm + "' (expected one of: " + names + ")");
-  }
-  if (o.maxRuns < 1) throw Error(ExitCode::Usage, "calibrate: --max-runs must be at least 1");
+MeasuredData recordsFor(const MeasuredData& m, const std::vector<Quantity>& fit) {
+  MeasuredData d;
+  d.source = m.source;
+  auto has = [&](Quantity q) { return std::find(fit.begin(), fit.end(), q) != fit.end(); };
+  for (const auto& p : m.probes)
+    if ((has(Quantity::MeanSpeed) && p.meanSpeed) || (has(Quantity::MeanVelocity) && p.meanVelocity))
+      d.probes.push_back(p);
+  if (has(Quantity::DisplacedCount)) d.counts = m.counts;
+  if (has(Quantity::HeightDifference)) d.heightDifferences = m.heightDifferences;
+  if (has(Quantity::ParticlePosition) || has(Quantity::ParticleVelocity)) d.particles = m.particles;
+  return d;
+}
+
+void checkMeasuredForModel(const config::Document& base, const MeasuredData& measured,
+                           const std::string& measuredPath, std::string& caseName,
+                           std::vector<Quantity>& fit) {
   const auto cases = measured.cases();
-  if (cases.empty()) throw configError(o.measuredPath + ": holds no records");
-  if (o.caseName.empty()) {
+  if (cases.empty()) throw configError(measuredPath + ": holds no records");
+  if (caseName.empty()) {
     if (cases.size() > 1) {
       std::string list;
       for (const auto& c : cases) list += (list.empty() ? "" : ", ") + c;
-      throw Error(ExitCode::Usage, o.measuredPath + " holds several cases (" + list + "): choose one with --case");
+      throw Error(ExitCode::Usage, measuredPath + " holds several cases (" + list + "): choose one with --case");
     }
-    o.caseName = cases.front();
-  } else if (std::find(cases.begin(), cases.end(), o.caseName) == cases.end()) {
+    caseName = cases.front();
+  } else if (std::find(cases.begin(), cases.end(), caseName) == cases.end()) {
     std::string list;
     for (const auto& c : cases) list += (list.empty() ? "" : ", ") + c;
-    throw configError(o.measuredPath + ": no case '" + o.caseName + "' (cases: " + list + ")");
+    throw configError(measuredPath + ": no case '" + caseName + "' (cases: " + list + ")");
   }
-  const MeasuredData d = measured.only(o.caseName);
-  if (o.fit.empty()) {
+  const MeasuredData d = measured.only(caseName);
+  if (fit.empty()) {
     const bool speed = std::any_of(d.probes.begin(), d.probes.end(), [](const auto& p) { return p.meanSpeed.has_value(); });
     const bool comps = std::any_of(d.probes.begin(), d.probes.end(), [](const auto& p) { return p.meanVelocity.has_value(); });
-    if (speed) o.fit.push_back(Quantity::MeanSpeed);
-    else if (comps) o.fit.push_back(Quantity::MeanVelocity);
-    if (!d.counts.empty()) o.fit.push_back(Quantity::DisplacedCount);
-    if (o.fit.empty())
-      throw configError(o.measuredPath + ": case '" + o.caseName +
+    if (speed) fit.push_back(Quantity::MeanSpeed);
+    else if (comps) fit.push_back(Quantity::MeanVelocity);
+    if (!d.counts.empty()) fit.push_back(Quantity::DisplacedCount);
+    if (fit.empty())
+      throw configError(measuredPath + ": case '" + caseName +
                         "' has no probe velocities and no displaced counts: nothing to fit by default "
                         "(choose quantities with --fit)");
   }
-  for (Quantity q : o.fit) {
+  for (Quantity q : fit) {
     std::size_t n = 0;
     bool sigma = true;
     switch (q) {
@@ -172,11 +160,11 @@ void prepareCalibration(const config::Document& base, const MeasuredData& measur
       case Quantity::VelocityFluctuation: sigma = false; break;
     }
     if (!sigma)
-      throw configError(o.measuredPath + ": " + quantityName(q) +
-                        " has no stated uncertainty in case '" + o.caseName +
+      throw configError(measuredPath + ": " + quantityName(q) +
+                        " has no stated uncertainty in case '" + caseName +
                         "', so it has no chi-square and cannot be fitted");
     if (n == 0)
-      throw configError(o.measuredPath + ": case '" + o.caseName + "' has no " + quantityName(q) + " records to fit");
+      throw configError(measuredPath + ": case '" + caseName + "' has no " + quantityName(q) + " records to fit");
   }
   // Probes and steps of the measured data must exist in the model.
   const auto settings = coupling::readRunSettings(base);  // the config itself is valid
@@ -185,24 +173,41 @@ void prepareCalibration(const config::Document& base, const MeasuredData& measur
   if (const YAML::Node ps = base.at("cfd.probes"); ps && ps.IsSequence())
     for (const auto& p : ps)
       if (p["name"]) probeNames.insert(p["name"].as<std::string>());
-  const MeasuredData used = subsetFor(d, o.fit);
+  const MeasuredData used = recordsFor(d, fit);
   for (const auto& p : used.probes) {
     if (!probeNames.count(p.probe)) {
       std::string list;
       for (const auto& n : probeNames) list += (list.empty() ? "" : ", ") + n;
-      throw configError(o.measuredPath + ": probe '" + p.probe + "' (case '" + o.caseName + "', step " +
+      throw configError(measuredPath + ": probe '" + p.probe + "' (case '" + caseName + "', step " +
                         std::to_string(p.step) + ") is not a probe of " + base.file() +
                         " (cfd.probes: " + (list.empty() ? "none" : list) + ")");
     }
     if (p.step > steps)
-      throw configError(o.measuredPath + ": probe '" + p.probe + "' record of flow step " +
+      throw configError(measuredPath + ": probe '" + p.probe + "' record of flow step " +
                         std::to_string(p.step) + ", but " + base.file() + " has " +
                         std::to_string(steps) + " flow steps");
   }
   for (const auto& c : used.counts)
     if (c.step > steps)
-      throw configError(o.measuredPath + ": displaced-count record of flow step " + std::to_string(c.step) +
+      throw configError(measuredPath + ": displaced-count record of flow step " + std::to_string(c.step) +
                         ", but " + base.file() + " has " + std::to_string(steps) + " flow steps");
+}
+
+void prepareCalibration(const config::Document& base, const MeasuredData& measured,
+                        CalibrationOptions& o) {
+  if (o.parameters.empty()) throw Error(ExitCode::Usage, "calibrate: give at least one --key KEY=LOWER:UPPER");
+  std::set<std::string> seen;
+  for (auto& p : o.parameters) {
+    if (!seen.insert(p.key).second) throw Error(ExitCode::Usage, "calibrate: --key " + p.key + " given twice");
+    checkParameter(p, base);
+  }
+  if (!algorithms().count(o.algorithm)) {
+    std::string names;
+    for (const auto& [n, a] : algorithms()) names += (names.empty() ? "" : ", ") + n;
+    throw Error(ExitCode::Usage, "calibrate: unknown algorithm '" + o.algorithm + "' (expected one of: " + names + ")");
+  }
+  if (o.maxRuns < 1) throw Error(ExitCode::Usage, "calibrate: --max-runs must be at least 1");
+  checkMeasuredForModel(base, measured, o.measuredPath, o.caseName, o.fit);
   // The config at the start values and at the bounds passes validation.
   std::vector<std::string> keys;
   std::vector<double> lo, hi, start;
@@ -219,7 +224,7 @@ void prepareCalibration(const config::Document& base, const MeasuredData& measur
 Misfit misfitOf(const std::string& runDir, const MeasuredData& measuredCase,
                 const std::string& caseName, const std::vector<Quantity>& fit) {
   Misfit m;
-  const MeasuredData used = subsetFor(measuredCase.only(caseName), fit);
+  const MeasuredData used = recordsFor(measuredCase.only(caseName), fit);
   ExtractOptions eo = optionsLike(used, caseName);
   MeasuredData sim;
   try {

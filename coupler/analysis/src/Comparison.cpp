@@ -113,8 +113,27 @@ const Metrics* Comparison::find(Quantity q) const {
 
 Comparison compare(const MeasuredData& meas, const MeasuredData& sim, const CompareOptions& opt) {
   Comparison c;
-  auto add = [&](Quantity q, const std::string& rec, double mv, double sv, std::optional<double> u) {
-    c.residuals.push_back({q, rec, mv, sv, sv - mv, u});
+  auto add = [&](Quantity q, const std::string& rec, double mv, double sv, std::optional<double> u) -> Residual& {
+    Residual r;
+    r.quantity = q;
+    r.record = rec;
+    r.measured = mv;
+    r.simulated = sv;
+    r.residual = sv - mv;
+    r.uncertainty = u;
+    c.residuals.push_back(std::move(r));
+    return c.residuals.back();
+  };
+  auto probeMeta = [](Residual& r, const ProbeVelocity& m) {
+    r.step = m.step;
+    r.location = m.probe;
+    r.position = m.position;
+    if (m.meanSpeed) {
+      r.speed = *m.meanSpeed;
+    } else if (m.meanVelocity) {
+      const V3& v = *m.meanVelocity;
+      r.speed = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    }
   };
   // Probes.
   std::map<std::tuple<std::string, int, std::string>, const ProbeVelocity*> sp;
@@ -133,18 +152,21 @@ Comparison compare(const MeasuredData& meas, const MeasuredData& sim, const Comp
       return std::nullopt;
     };
     if (m.meanSpeed && s.meanSpeed)
-      add(Quantity::MeanSpeed, rec + " speed", *m.meanSpeed, *s.meanSpeed, sigma(*m.meanSpeed));
+      probeMeta(add(Quantity::MeanSpeed, rec + " speed", *m.meanSpeed, *s.meanSpeed, sigma(*m.meanSpeed)), m);
     if (m.meanVelocity && s.meanVelocity)
       for (std::size_t a = 0; a < 3; ++a)
-        add(Quantity::MeanVelocity, rec + " " + "uvw"[a], (*m.meanVelocity)[a], (*s.meanVelocity)[a],
-            sigma((*m.meanVelocity)[a]));
+        probeMeta(add(Quantity::MeanVelocity, rec + " " + "uvw"[a], (*m.meanVelocity)[a], (*s.meanVelocity)[a],
+                      sigma((*m.meanVelocity)[a])),
+                  m);
     if (m.speedFluctuation && s.speedFluctuation)
-      add(Quantity::SpeedFluctuation, rec + " speed_std", *m.speedFluctuation, *s.speedFluctuation,
-          std::nullopt);
+      probeMeta(add(Quantity::SpeedFluctuation, rec + " speed_std", *m.speedFluctuation, *s.speedFluctuation,
+                    std::nullopt),
+                m);
     if (m.velocityFluctuation && s.velocityFluctuation)
       for (std::size_t a = 0; a < 3; ++a)
-        add(Quantity::VelocityFluctuation, rec + " " + "uvw"[a] + "_std", (*m.velocityFluctuation)[a],
-            (*s.velocityFluctuation)[a], std::nullopt);
+        probeMeta(add(Quantity::VelocityFluctuation, rec + " " + "uvw"[a] + "_std", (*m.velocityFluctuation)[a],
+                      (*s.velocityFluctuation)[a], std::nullopt),
+                  m);
   }
   // Counts.
   std::map<std::tuple<std::string, int, double>, const DisplacedCount*> sc;
@@ -160,7 +182,8 @@ Comparison compare(const MeasuredData& meas, const MeasuredData& sim, const Comp
     std::optional<double> u = m.uncertainty;
     if (!u && opt.defaultUncertainties) u = std::max(1.0, std::sqrt(static_cast<double>(m.count)));
     add(Quantity::DisplacedCount, rec, static_cast<double>(m.count),
-        static_cast<double>(it->second->count), u);
+        static_cast<double>(it->second->count), u)
+        .step = m.step;
   }
   // Grids: the measured lattice points that are also simulated points.
   std::map<std::pair<std::string, int>, const HeightDifferenceGrid*> sg;
@@ -193,10 +216,11 @@ Comparison compare(const MeasuredData& meas, const MeasuredData& sim, const Comp
         const double sv = s.at(static_cast<std::size_t>(si), static_cast<std::size_t>(sj));
         if (std::isnan(sv)) continue;
         ++used;
-        add(Quantity::HeightDifference,
-            rec + " at (" + fmt(m.x0 + m.spacing * static_cast<double>(i)) + ", " +
-                fmt(m.y0 + m.spacing * static_cast<double>(j)) + ") m",
-            mv, sv, m.uncertainty);
+        const double x = m.x0 + m.spacing * static_cast<double>(i), y = m.y0 + m.spacing * static_cast<double>(j);
+        Residual& r = add(Quantity::HeightDifference, rec + " at (" + fmt(x) + ", " + fmt(y) + ") m", mv, sv,
+                          m.uncertainty);
+        r.step = m.step;
+        r.position = V3{x, y, std::nan("")};
       }
     if (used == 0) c.unmatched.push_back(rec + " (no common grid point with data)");
   }
@@ -218,12 +242,23 @@ Comparison compare(const MeasuredData& meas, const MeasuredData& sim, const Comp
       ++used;
       const std::string at = rec + " t = " + fmt(t) + " s ";
       const V3 p = interpolate(s.time, s.position, t);
+      std::optional<double> speed;
+      if (!m.velocity.empty()) {
+        const V3& v = m.velocity[k];
+        speed = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+      }
+      auto meta = [&](Residual& r) {
+        r.location = m.particle;
+        r.position = m.position[k];
+        r.time = t;
+        r.speed = speed;
+      };
       for (std::size_t a = 0; a < 3; ++a)
-        add(Quantity::ParticlePosition, at + "xyz"[a], m.position[k][a], p[a], m.positionUncertainty);
+        meta(add(Quantity::ParticlePosition, at + "xyz"[a], m.position[k][a], p[a], m.positionUncertainty));
       if (!m.velocity.empty() && !s.velocity.empty()) {
         const V3 v = interpolate(s.time, s.velocity, t);
         for (std::size_t a = 0; a < 3; ++a)
-          add(Quantity::ParticleVelocity, at + "uvw"[a], m.velocity[k][a], v[a], m.velocityUncertainty);
+          meta(add(Quantity::ParticleVelocity, at + "uvw"[a], m.velocity[k][a], v[a], m.velocityUncertainty));
       }
     }
     if (used == 0) c.unmatched.push_back(rec + " (no measured time within the simulated span)");

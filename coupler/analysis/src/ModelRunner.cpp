@@ -55,6 +55,12 @@ ModelRun ProcessRunner::run(const config::Document& doc, const std::string& dir)
   const std::string log = (fs::path(dir) / "run.log").string();
   std::vector<std::string> argv{exe_, "run", input, "--out", dir};
   const auto t0 = std::chrono::steady_clock::now();
+  // Everything the child needs is built before fork: callers may run evaluations from several
+  // threads (the diagnosis), and only async-signal-safe calls are allowed between fork and exec.
+  std::vector<char*> childArgv;
+  for (auto& s : argv) childArgv.push_back(s.data());
+  childArgv.push_back(nullptr);
+  const std::string execFailed = "cannot execute " + exe_ + "\n";
   const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid < 0) throw Error(ExitCode::Internal, std::string("fork failed: ") + std::strerror(errno));
@@ -67,11 +73,8 @@ ModelRun ProcessRunner::run(const config::Document& doc, const std::string& dir)
       ::dup2(fd, 2);
       ::close(fd);
     }
-    std::vector<char*> a;
-    for (auto& s : argv) a.push_back(s.data());
-    a.push_back(nullptr);
-    ::execv(a[0], a.data());
-    std::fprintf(stderr, "cannot execute %s: %s\n", a[0], std::strerror(errno));
+    ::execv(childArgv[0], childArgv.data());
+    (void)!::write(2, execFailed.data(), execFailed.size());
     ::_exit(127);
   }
   bool signalled = false;

@@ -17,6 +17,7 @@ struct Subcommand {
 Subcommand addMeasuredCommand(CLI::App& app);   // measured import | check | extract | compare
 Subcommand addCalibrateCommand(CLI::App& app);  // calibrate CONFIG --measured FILE --key ...
 Subcommand addSynthCommand(CLI::App& app);      // synth CONFIG --effect KEY --magnitude X ...
+Subcommand addDiagnoseCommand(CLI::App& app);   // diagnose CONFIG --measured FILE --out DIR
 
 // The running executable (/proc/self/exe), to launch `armorflow run` for model evaluations.
 std::string selfExecutable();

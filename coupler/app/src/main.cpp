@@ -68,10 +68,11 @@ int main(int argc, char** argv) {
   keygen->add_option("--out", keyDir, "folder of the key files (created with mode 0700)")->required();
   keygen->add_option("--name", keyName, "name of the pair: coupler, dem_service, cfd_service, ...")
       ->capture_default_str();
-  // measured, calibrate, synth: each in its own source file (Subcommands.hpp).
+  // measured, calibrate, synth, diagnose: each in its own source file (Subcommands.hpp).
   const armorflow::app::Subcommand more[] = {armorflow::app::addMeasuredCommand(app),
                                              armorflow::app::addCalibrateCommand(app),
-                                             armorflow::app::addSynthCommand(app)};
+                                             armorflow::app::addSynthCommand(app),
+                                             armorflow::app::addDiagnoseCommand(app)};
 
   try {
     app.parse(argc, argv);

@@ -61,6 +61,18 @@ struct CalibrationResult {
 void prepareCalibration(const config::Document& base, const MeasuredData& measured,
                         CalibrationOptions& options);
 
+// The measured-data checks of prepareCalibration that do not concern keys (shared with the
+// diagnosis): the case (chosen if empty and the data hold only one), the fitted quantities
+// (defaulted as documented if empty) with records and uncertainties, probes that are probes of
+// the config and steps that are flow steps of it. `measuredPath` names the data in messages.
+void checkMeasuredForModel(const config::Document& base, const MeasuredData& measured,
+                           const std::string& measuredPath, std::string& caseName,
+                           std::vector<Quantity>& fit);
+
+// The measured records that the quantities `fit` use (probes with speeds or components, counts,
+// grids, particle series).
+MeasuredData recordsFor(const MeasuredData& measured, const std::vector<Quantity>& fit);
+
 // Runs the fit. `table` (may be null) gets one line per run as it finishes. A failed start run
 // throws Error(ChildFailed); `stop` ends the fit after the current run (result.interrupted).
 CalibrationResult calibrate(const config::Document& base, const MeasuredData& measured,

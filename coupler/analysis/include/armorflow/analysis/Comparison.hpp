@@ -36,6 +36,12 @@ struct Residual {
   double measured = 0, simulated = 0;
   double residual = 0;                 // simulated − measured
   std::optional<double> uncertainty;   // σ of the measured value
+  // Where and when the value was measured (for residual patterns and plots, docs/diagnosis.md):
+  int step = 0;                        // flow step (probes, counts, grids); 0 = none
+  std::string location{};              // probe name or particle name; "" = none
+  std::optional<V3> position{};        // m: the probe's, the grid point's (z NaN), the particle's
+  std::optional<double> time{};        // s: particle samples
+  std::optional<double> speed{};       // m/s: the measured mean speed (probes) or |v| (particles)
 };
 
 struct Metrics {

@@ -8,6 +8,7 @@
 // The noise is seeded (std::mt19937_64, std::normal_distribution) and described in the file's
 // root attributes (noise_model, noise_seed, noise_scale, synth_effect, synth_magnitude).
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "armorflow/analysis/MeasuredData.hpp"
@@ -18,10 +19,17 @@
 namespace armorflow::analysis {
 
 struct SynthOptions {
-  std::string effectKey;     // any number key of the schema (ParameterSpace.hpp)
-  double magnitude = 0;      // its value in this run
+  std::string effectKey;     // any number key of the schema (ParameterSpace.hpp), or the name of a
+                             // candidate of the diagnosis catalogue (ModelExtensions.hpp), e.g.
+                             // "added_mass", "drag_law=stokes", "instrument_gain"
+  std::optional<double> magnitude;  // the key's value / the candidate's parameter (none: a
+                                    // candidate without a parameter)
   std::uint64_t seed = 1;
   double noiseScale = 1.0;   // 0: no noise added (the uncertainty is still stated)
+  // Particle series (tracking data): each position / velocity component + N(0, σ²), σ stated
+  // as the series' uncertainty; 0 = no noise and no stated uncertainty (as before).
+  double positionNoise = 0;  // m
+  double velocityNoise = 0;  // m/s
   std::string runDir;        // where the model runs
   std::string caseName;      // case name of the records ("" = run.name)
   ExtractOptions extract;    // which records (its caseName is replaced by the above)
@@ -29,6 +37,12 @@ struct SynthOptions {
 
 // Adds the ADV noise to every probe mean and sets the uncertainty (exposed for tests).
 void addProbeNoise(MeasuredData& d, std::uint64_t seed, double scale);
+
+// Adds N(0, σ²) to every particle position (σ = positionSigma, m) and velocity (velocitySigma,
+// m/s) component, times `scale`, and states σ as the series' uncertainties; a σ of 0 leaves that
+// part alone. Drawn from std::mt19937_64(seed + 1), so the probe noise of a seed is unchanged.
+void addParticleNoise(MeasuredData& d, std::uint64_t seed, double positionSigma, double velocitySigma,
+                      double scale);
 
 // Checks the key, runs the model, extracts and adds noise. Error(Config) for a bad key or value,
 // Error(ChildFailed) with the run's message if the run fails.
