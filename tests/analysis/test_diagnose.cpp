@@ -24,6 +24,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <random>
 #include <regex>
 #include <set>
@@ -31,6 +32,7 @@
 #include "../integration/Process.hpp"
 #include "armorflow/analysis/Diagnosis.hpp"
 #include "armorflow/analysis/MeasuredFile.hpp"
+#include "armorflow/analysis/ParameterSpace.hpp"
 #include "armorflow/analysis/RunCache.hpp"
 #include "armorflow/analysis/Synthesis.hpp"
 #include "armorflow/common/Error.hpp"
@@ -118,6 +120,11 @@ Outcome diagnoseSynthetic(const Case& c, const std::string& tag, const std::stri
   const MeasuredData measured = readMeasured(out.o.measuredPath);
   prepareDiagnosis(base, measured, out.o);
   out.r = diagnose(base, measured, out.o, runner, nullptr);
+  // For the record (docs/diagnosis.md "Measured"): what was made, what was found.
+  std::cout << "[diagnosis " << tag << "] " << effect << " = "
+            << (magnitude ? exactText(*magnitude) : std::string("on")) << ", " << out.r.set.size() << " records, "
+            << out.r.runsMade << " runs made, " << out.r.runsReused << " reused, " << out.r.wallSeconds << " s: "
+            << out.summary() << std::flush;
   return out;
 }
 

@@ -38,6 +38,11 @@ std::string fmt(double v, int prec = 6) {
   return o.str();
 }
 
+// " m/s", or nothing for a dimensionless "-".
+std::string unitSuffix(const std::string& u) {
+  return u.empty() || u == "-" || u == "1" ? "" : " " + u;
+}
+
 RecordKind kindOf(Quantity q) {
   switch (q) {
     case Quantity::MeanSpeed:
@@ -597,7 +602,8 @@ void Diagnoser::decide() {
       v << (tie ? "Ambiguous: " : "Cause: ") << best.candidate.name << " (" << best.candidate.cause
         << ")";
       if (best.candidate.hasParameter())
-        v << " = " << best.value << " +- " << best.sigma << " " << best.candidate.parameter->unit;
+        v << " = " << best.value << " +- " << best.sigma
+          << unitSuffix(best.candidate.parameter->unit);
       v << ": held-out chi2 " << res_.chi2Base << " -> " << best.heldOutChi2 << " (in-sample "
         << best.chi2 << ", n = " << res_.set.size() << ", p = " << best.fitPValue << ")";
       if (tie) {
@@ -606,7 +612,7 @@ void Diagnoser::decide() {
           const CandidateResult& other = cs[static_cast<std::size_t>(res_.tied[k])];
           v << (k ? ";" : "") << " " << other.candidate.name;
           if (other.candidate.hasParameter())
-            v << " = " << other.value << " " << other.candidate.parameter->unit;
+            v << " = " << other.value << unitSuffix(other.candidate.parameter->unit);
           v << " (held-out chi2 " << other.heldOutChi2 << ", Vuong " << res_.vuong[k] << ")";
         }
         v << " explain" << (res_.tied.size() == 1 ? "s" : "")

@@ -133,7 +133,7 @@ std::string parameterText(const CandidateResult& c) {
   if (!c.candidate.hasParameter()) return "(switch)";
   const auto& p = *c.candidate.parameter;
   std::ostringstream o;
-  o << fmt(c.value, 5) << " +- " << fmt(c.sigma, 2) << " " << p.unit;
+  o << fmt(c.value, 5) << " +- " << fmt(c.sigma, 2) << (p.unit == "-" ? "" : " " + p.unit);
   return o.str();
 }
 
@@ -445,7 +445,8 @@ void writeDiagnosisMarkdown(const DiagnosisResult& r, const DiagnosisOptions& o,
     m << "\n";
     if (chosen->candidate.hasParameter())
       m << "Fitted " << chosen->candidate.parameter->key << " = " << fmt(chosen->value, 6) << " +- "
-        << fmt(chosen->sigma, 3) << " " << chosen->candidate.parameter->unit
+        << fmt(chosen->sigma, 3)
+        << (chosen->candidate.parameter->unit == "-" ? "" : " " + chosen->candidate.parameter->unit)
         << " (curvature of chi2; spread of the " << chosen->foldValues.size() << " fold fits "
         << fmt(chosen->cvSpread, 3) << ").\n\n";
     m << "Extended config: `" << r.extendedConfig << "`"
