@@ -189,8 +189,7 @@ TEST(RevetmentBuild, SmallRevetmentSettlesAndStaysPut) {
       "layer porosity %.3f (full thickness %.3f), mean thickness %.3f m, mean mass %.2f kg\n",
       r.bodies.size(), r.ballCount, seconds, r.settleTime, r.settleSteps, r.layerPorosity,
       r.fullLayerPorosity, r.meanLayerThickness, r.meanMass);
-  EXPECT_TRUE(r.settled);
-  EXPECT_LT(seconds, 60.0);
+  EXPECT_TRUE(r.settled);  // wall time is reported above, never asserted (bench/ measures speed)
   EXPECT_GT(r.bodies.size(), 30u);
   EXPECT_GT(r.layerPorosity, 0.35);
   EXPECT_LT(r.layerPorosity, 0.60);
