@@ -1,6 +1,7 @@
 #include "armorflow/cfd/FlowSolver.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -153,6 +154,7 @@ struct FlowSolver::Impl {
     return !solid[static_cast<std::size_t>(Lc.idx(i, j, k))];
   }
   std::size_t gidx(int i, int j, int k) const { return grid.index(i, j, k); }
+  void setCellDiameters(const char* field, const std::vector<double>& d, std::vector<double>& into);
 };
 
 FlowSolver::Impl::Impl(const CfdSettings& s, const GridSpec& gr) : set(s), grid(gr) {
@@ -1705,38 +1707,30 @@ void FlowSolver::setPorosity(const std::vector<double>& e, const std::vector<Vec
     m.log.warning(std::string(fmt() << "setPorosity: " << high << " cell(s) above 1 clamped to 1"));
 }
 
-void FlowSolver::setGrainDiameter(const std::vector<double>& d) {
-  Impl& m = *impl_;
-  const auto& n = m.grid.counts;
-  if (d.size() != m.grid.cellCount())
-    throw numericalError(fmt() << "setGrainDiameter: got " << d.size() << " values, expected "
-                               << m.grid.cellCount());
+// Copies a per-cell diameter field (grid order, m, >= 0) into `into` (cell layout); `field` names
+// it in the messages.
+void FlowSolver::Impl::setCellDiameters(const char* field, const std::vector<double>& d,
+                                        std::vector<double>& into) {
+  const auto& n = grid.counts;
+  if (d.size() != grid.cellCount())
+    throw numericalError(fmt() << "set" << static_cast<char>(std::toupper(field[0])) << field + 1
+                               << ": got " << d.size() << " values, expected " << grid.cellCount());
   for (int k = 0; k < n[2]; ++k)
     for (int j = 0; j < n[1]; ++j)
       for (int i = 0; i < n[0]; ++i) {
-        const double v = d[m.gidx(i, j, k)];
+        const double v = d[gidx(i, j, k)];
         if (!(v >= 0.0) || !std::isfinite(v))
-          m.numericalFailure("grainDiameter", i, j, k,
-                             fmt() << "value " << v << " m, expected >= 0");
-        m.grainD[static_cast<std::size_t>(m.Lc.idx(i, j, k))] = v;
+          numericalFailure(field, i, j, k, fmt() << "value " << v << " m, expected >= 0");
+        into[static_cast<std::size_t>(Lc.idx(i, j, k))] = v;
       }
 }
 
+void FlowSolver::setGrainDiameter(const std::vector<double>& d) {
+  impl_->setCellDiameters("grainDiameter", d, impl_->grainD);
+}
+
 void FlowSolver::setParticleDiameter(const std::vector<double>& d) {
-  Impl& m = *impl_;
-  const auto& n = m.grid.counts;
-  if (d.size() != m.grid.cellCount())
-    throw numericalError(fmt() << "setParticleDiameter: got " << d.size() << " values, expected "
-                               << m.grid.cellCount());
-  for (int k = 0; k < n[2]; ++k)
-    for (int j = 0; j < n[1]; ++j)
-      for (int i = 0; i < n[0]; ++i) {
-        const double v = d[m.gidx(i, j, k)];
-        if (!(v >= 0.0) || !std::isfinite(v))
-          m.numericalFailure("particleDiameter", i, j, k,
-                             fmt() << "value " << v << " m, expected >= 0");
-        m.partD[static_cast<std::size_t>(m.Lc.idx(i, j, k))] = v;
-      }
+  impl_->setCellDiameters("particleDiameter", d, impl_->partD);
 }
 
 void FlowSolver::setParticleMomentumSource(const std::vector<Vec3>& s) {
