@@ -49,10 +49,14 @@ void checkEngineSections(const config::Document& doc, const config::Schema& s,
                          const GridSpec& grid, const std::string& cfdSolver) {
   (void)s;
   (void)grid;
-  config::Schema full;
-  full.merge(demSection(), "dem");
-  full.merge(cfdSection(), "cfd");
-  full.merge(forceSection(), "coupling.forces");
+  // The engines' sections as they declare them, built once (thread-safe static initialisation).
+  static const config::Schema full = [] {
+    config::Schema f;
+    f.merge(demSection(), "dem");
+    f.merge(cfdSection(), "cfd");
+    f.merge(forceSection(), "coupling.forces");
+    return f;
+  }();
   dem::validateDemSettings(dem::readDemSettings(config::Config(doc, full, "dem.")));
   (void)dem::readPorositySettings(config::Config(doc, full, "dem."));
   if (cfdSolver != "external") (void)cfd::readCfdSettings(config::Config(doc, full, "cfd."));

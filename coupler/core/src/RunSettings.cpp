@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 #include "armorflow/common/Endpoint.hpp"
 #include "armorflow/common/Error.hpp"
@@ -118,6 +119,17 @@ config::Schema runSchema(const std::string& cfdSolver) {
   return s;
 }
 
+const config::Schema& sharedRunSchema(const std::string& cfdSolver) {
+  static const config::Schema armorflowCfd = runSchema("armorflow");
+  static const config::Schema externalCfd = runSchema("external");
+  if (cfdSolver == "armorflow") return armorflowCfd;
+  if (cfdSolver == "external") return externalCfd;
+  std::ostringstream msg;  // (not string concatenation: GCC 12 -Wrestrict false positive)
+  msg << "sharedRunSchema: services.cfd.solver '" << cfdSolver
+      << "' is neither 'armorflow' nor 'external'";
+  throw std::logic_error(msg.str());
+}
+
 namespace {
 RunSettings readValidated(const config::Document& doc, const config::Schema& schema,
                           const std::string& cfdSolver);
@@ -128,7 +140,7 @@ RunSettings readRunSettings(const config::Document& doc) {
   std::string cfdSolver = "armorflow";
   if (YAML::Node n = doc.at("services.cfd.solver"); n && n.IsScalar()) cfdSolver = n.Scalar();
   if (cfdSolver != "armorflow" && cfdSolver != "external") cfdSolver = "armorflow";  // reported below
-  const config::Schema schema = runSchema(cfdSolver);
+  const config::Schema& schema = sharedRunSchema(cfdSolver);
   config::validateOrThrow(doc, schema);
   // Checks across keys come after the schema; their errors name the file too.
   try {

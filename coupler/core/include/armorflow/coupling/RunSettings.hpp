@@ -66,7 +66,14 @@ struct RunSettings {
 
 // The full schema: run keys + the DEM, CFD and force sections. `cfdSolver` selects whether the
 // "cfd" section is validated as ArmorFlow's CFD ("armorflow") or passed on opaque ("external").
+// Built anew on each call (some 450 keys): a schema of the caller's own.
 config::Schema runSchema(const std::string& cfdSolver = "armorflow");
+// The same schema built once per process on first use (thread-safe static initialisation) and
+// shared, immutable: what readRunSettings() and `armorflow check` validate with. Its default
+// nodes are only to be read (yaml-cpp merges the memory of a node assigned into a document, so
+// YAML::Clone a default before putting it into one). `cfdSolver` is "armorflow" or "external"
+// (anything else is a bug: std::logic_error).
+const config::Schema& sharedRunSchema(const std::string& cfdSolver);
 // Validates the whole document (throws Error(Config) listing every problem) and reads it.
 RunSettings readRunSettings(const config::Document& doc);
 
