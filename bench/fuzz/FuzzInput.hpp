@@ -1,6 +1,8 @@
 #pragma once
-// The byte layout of a fuzz input for the message decoder (fuzz_codec), shared with the seed
-// generator (fuzz_seeds) so that seeds are valid inputs:
+// The byte layouts of the fuzz inputs, shared by the harnesses and the seed generator (fuzz_seeds)
+// so that seeds are valid inputs.
+//
+// The message decoder (fuzz_codec):
 //
 //   byte 0        flags: bit 0 the decoder knows the run's grid (seedGrid() below);
 //                        bit 1 the finite check is off (as with DecodeContext::checkFinite);
@@ -13,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "armorflow/common/Config.hpp"
 #include "armorflow/common/GridSpec.hpp"
 
 namespace armorflow::fuzz {
@@ -53,6 +56,36 @@ inline std::string joinFrames(std::uint8_t flags, const std::vector<std::string>
     out += f;
   }
   return out;
+}
+
+// A configuration (fuzz_config, fuzz_run_settings): the document text, then --set overrides
+// ("key=value"), each after a NUL byte. The seeds are plain config files (no NUL).
+struct ConfigInput {
+  std::string text;
+  std::vector<std::string> overrides;
+};
+
+inline ConfigInput splitConfigInput(const std::uint8_t* data, std::size_t size) {
+  ConfigInput in;
+  std::string* part = &in.text;
+  for (std::size_t i = 0; i < size; ++i) {
+    if (data[i] == 0) {
+      in.overrides.emplace_back();
+      part = &in.overrides.back();
+    } else {
+      *part += static_cast<char>(data[i]);
+    }
+  }
+  return in;
+}
+
+// The document as `armorflow check` loads it ("fuzz.yaml" in messages), dumped once as the run
+// directory's resolved config is. Throws armorflow::Error(Config) for input that is not a config.
+inline config::Document loadConfigInput(const std::uint8_t* data, std::size_t size) {
+  const ConfigInput in = splitConfigInput(data, size);
+  config::Document doc = config::Document::fromString(in.text, "fuzz.yaml", in.overrides);
+  (void)doc.dump();
+  return doc;
 }
 
 }  // namespace armorflow::fuzz

@@ -1,15 +1,15 @@
 // libFuzzer harness: the config loader (coupler/common Config.hpp: YAML text and --set
 // overrides) and schema validation against the full run schema of coupler/core, engine sections
 // included (both variants: services.cfd.solver armorflow and external). The input is the
-// document text; NUL bytes separate it from --set overrides ("key=value") that follow. Loading
-// and validation must succeed or throw armorflow::Error with ExitCode::Config; a document without
-// issues must then read every declared key with its type. Anything else is a crash. The schemas
-// are built once (fuzz_run_settings covers readRunSettings() itself).
+// document text; NUL bytes separate it from --set overrides ("key=value") that follow
+// (FuzzInput.hpp). Loading and validation must succeed or throw armorflow::Error with
+// ExitCode::Config; a document without issues must then read every declared key with its type.
+// Anything else is a crash. The schemas are the shared ones readRunSettings() uses
+// (fuzz_run_settings covers readRunSettings() itself).
 #include <cstdint>
 #include <cstdlib>
-#include <string>
-#include <vector>
 
+#include "FuzzInput.hpp"
 #include "armorflow/common/Config.hpp"
 #include "armorflow/common/Error.hpp"
 #include "armorflow/coupling/RunSettings.hpp"
@@ -41,22 +41,11 @@ void readEveryKey(const config::Config& c, const config::Schema& s) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const config::Schema armorflowCfd = coupling::runSchema("armorflow");
-  static const config::Schema externalCfd = coupling::runSchema("external");
-  std::vector<std::string> parts(1);
-  for (std::size_t i = 0; i < size; ++i) {
-    if (data[i] == 0)
-      parts.emplace_back();
-    else
-      parts.back() += static_cast<char>(data[i]);
-  }
-  const std::vector<std::string> overrides(parts.begin() + 1, parts.end());
   try {
-    const auto doc = config::Document::fromString(parts[0], "fuzz.yaml", overrides);
-    (void)doc.dump();
+    const config::Document doc = fuzz::loadConfigInput(data, size);
     const YAML::Node solver = doc.at("services.cfd.solver");
     const bool external = solver && solver.IsScalar() && solver.Scalar() == "external";
-    const config::Schema& schema = external ? externalCfd : armorflowCfd;
+    const config::Schema& schema = coupling::sharedRunSchema(external ? "external" : "armorflow");
     const auto issues = config::validate(doc, schema);
     for (const auto& i : issues)
       if (i.message.empty()) std::abort();
