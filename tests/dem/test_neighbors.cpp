@@ -1,7 +1,8 @@
 // Neighbour search: the Verlet lists (rebuilt at skin/2 displacement) never miss a contact
 // (touching pairs found by brute force == pairs the model saw, exact), balls of one clump never
 // touch each other, and contact history survives rebuilds (a sphere stuck on an incline by
-// friction does not creep while the lists are rebuilt over and over: < 1e-6 m).
+// friction does not creep while the lists are rebuilt over and over: < 1e-6 m), and a scene
+// without bodies advances.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -37,6 +38,17 @@ TEST(Neighbors, NoContactIsMissedAcrossRebuilds) {
     EXPECT_EQ(touching, s.lastContacts().contacts) << "round " << round;
   }
   EXPECT_GT(s.neighbors().buildCount(), 10);
+}
+
+TEST(Neighbors, AnEmptySceneAdvances) {
+  // A scene without bodies (a CFD-only run through the DEM service): the neighbour lists of no
+  // balls are empty, not a cell grid over infinite bounds (std::length_error before).
+  Scene s;
+  s.setTimeStep(1e-3);
+  s.addPlane(Vec3::Zero(), Vec3(0, 0, 1));
+  s.advance(10);
+  EXPECT_EQ(s.lastContacts().contacts, 0);
+  EXPECT_NEAR(s.time(), 0.01, 1e-15);
 }
 
 TEST(Neighbors, BallsOfOneClumpDoNotInteract) {

@@ -37,6 +37,7 @@ struct CellGrid {
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
     }
+    if (n == 0) lo = hi = Vec3::Zero();  // no balls: one empty cell (the bounds were +-inf)
     size = std::max(minCellSize, 1e-12);
     // Bound the cell count by ~4 per ball so a few far-flung balls cannot blow up the grid.
     const double maxCells = 4.0 * static_cast<double>(n) + 64.0;
