@@ -66,6 +66,8 @@ endif()
 if(ARMORFLOW_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
-if(ARMORFLOW_BUILD_FUZZ)
+# The fuzz harnesses: libFuzzer programs in the fuzz build, else (with tests) their standalone
+# smoke for ctest (docs/fuzzing.md).
+if(ARMORFLOW_BUILD_FUZZ OR (ARMORFLOW_BUILD_TESTS AND TARGET armorflow::coupling))
   add_subdirectory(bench/fuzz)
 endif()

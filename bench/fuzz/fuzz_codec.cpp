@@ -3,6 +3,7 @@
 // either return a message or throw armorflow::Error (peer or numerical); anything else (another
 // exception, a sanitizer report, a trap) is a crash. A decoded message must survive a second
 // round: encode() of it must decode again to the same kind of message.
+#include <google/protobuf/stubs/logging.h>
 #include <zmq.hpp>
 
 #include <cstdint>
@@ -96,6 +97,14 @@ bool expected(const Error& e) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  // protobuf logs every string field with invalid UTF-8 to stderr before the parse fails (the
+  // decoder then refuses the message): a line for most mutated inputs, which would bury a crash
+  // report and slow the run.
+  static const bool quiet = [] {
+    google::protobuf::SetLogHandler(nullptr);
+    return true;
+  }();
+  (void)quiet;
   if (size < 1) return 0;
   const std::uint8_t flags = data[0];
   wire::DecodeContext ctx;
