@@ -40,13 +40,25 @@ coupling:
   preflow: {max_time: 10.0, min_time: 2.0, window: 1.0, residual_tolerance: 1.0e-4,
             probe_change_tolerance: 5.0e-3}
   one_way: {enabled: true, duration: 0.2}
-  scheme: staggered
+  # Both solvers at once (forces lag one coupling step). The interval is the CFD's Courant step
+  # (8.3 ms = 0.017 tau_p, tau_p = 0.49 s): the drag is held for at most 1.7 % of the stones'
+  # relaxation time; against the CFDEM default 0.005 (2.4 ms) a 1.54 m/s trial gave the same
+  # displaced counts within scatter and probe means within 0.5 % (2.5 % at the probe nearest
+  # the stones), and halved the CFD's share (docs/flume.md, "Scale and speed").
+  scheme: parallel
+  max_relaxation_ratio: 0.02
   forces:
     drag: {law: di_felice}
     interpolation: trilinear
+    # The modelled turbulence acts on the stones: drag of u' = sqrt(2k/3) z (docs/forces.md).
+    turbulent_dispersion: {enabled: true}
 
 dem:
   scenario: revetment
+  # Step = 0.4 x the critical step (sqrt of the smallest stone's rotational effective mass over
+  # kn): 8 steps per contact duration in that stiffest (tangential) mode, 10-15 in the normal
+  # mode; 0.2 gave the same displaced counts within one stone in a 2.0 m/s trial.
+  safety_factor: 0.4
   contact:                  # the seed paper's calibrated linear model
     stone: {kn: 1.0e8, ks: 1.0e8, mu: 5.5, beta_n: 0.4, beta_s: 0.4}
     wall: {kn: 1.0e8, ks: 1.0e8, mu: 5.5, beta_n: 0.4, beta_s: 0.4}
@@ -74,6 +86,9 @@ cfd:
     zmin: {type: wall}
     zmax: {type: free-slip}   # the water surface as a rigid lid
   inlet: {profile: power}
+  # Standard k-epsilon (smooth flume walls and bottom; the stones' own porous terms from their
+  # Sauter diameter): the paper's model had no turbulence. Inlet intensity 5 %.
+  turbulence: {model: k-epsilon}
   porosity: {min: 0.1, maxRate: 2.0}
   obstacles:
     prisms:                   # the rigid core (berm + 1:1 slope), ramped as the DEM's core
@@ -99,3 +114,5 @@ cfd:
 
 output:
   interval: 1.0
+
+checkpoint: {interval: 20.0, keep: 2}   # a campaign takes hours: 'armorflow resume RUN_DIR'

@@ -119,6 +119,7 @@ class Group {
   double plannedEnd_ = 0;
   Stage stage_ = Stage::Unspecified;
   double inlet_ = 0;
+  double lastStepDt_ = 0;  // s, the last coupling step's length (the pre-flow's is the CFD's own)
   // Schedule cursor and checkpoints.
   struct Cursor {
     std::size_t flowStep = 0;
@@ -293,6 +294,7 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
   if (killAtStep_ && step_ + 1 == *killAtStep_) ::raise(SIGKILL);  // test hook
   stage_ = stage;
   inlet_ = inlet;
+  lastStepDt_ = target - t_;
   ++step_;
   Advance toCfd{stage, target, inlet, newStage, std::nullopt, std::nullopt, std::nullopt};
   Advance toDem{stage, target, inlet, newStage, std::nullopt, std::nullopt, std::nullopt};
@@ -426,8 +428,8 @@ void Group::progress(const char* stage, bool force) {
   std::snprintf(line, sizeof line,
                 "[%-8s] t = %9.4f / %.4f s  step %6llu  dt_cfd %.3e s  dt_dem %.3e s x %ld  "
                 "U_in %.3f m/s  wall %8.1f s  ETA %8.1f s (upper bound)",
-                stage, t_, plannedEnd_, static_cast<unsigned long long>(step_), ts_.cfdTimeStep,
-                ts_.demTimeStep, ts_.substeps, inlet_, wall, eta);
+                stage, t_, plannedEnd_, static_cast<unsigned long long>(step_),
+                lastStepDt_ > 0 ? lastStepDt_ : ts_.cfdTimeStep, ts_.demTimeStep, ts_.substeps, inlet_, wall, eta);
   std::cout << line << std::endl;
 }
 
