@@ -2,6 +2,12 @@
 """Flume-experiment post-processing of an ArmorFlow run (docs/flume-outputs.md).
 
     scripts/flume_report.py RUN_DIR [--grid 0.005] [--thresholds 0.25,0.5,1.0] [--floor auto|nan|Z]
+                            [--measured FILE.h5 [--case NAME]]
+
+With --measured (the measured-data format, docs/measured-data.md) the probe speeds measured at the
+same flow step and probe name are set against the simulated ones: measured-minus-simulated
+residuals in analysis.h5 and the plots of the paper's figs. 8 (measured dots, simulated lines along
+the flume) and 9 (differences per probe).
 
 Reads RUN_DIR/results.h5 (never modified), writes RUN_DIR/analysis.h5 and RUN_DIR/plots/*.png.
 Debian python only: python3-h5py, python3-numpy, python3-matplotlib.
@@ -175,6 +181,94 @@ def read_run(path):
 
 
 # ---------------------------------------------------------------------------------------------
+# Measured probe speeds (docs/measured-data.md, format "armorflow-measured" version 1)
+# ---------------------------------------------------------------------------------------------
+def read_measured_probes(path, case):
+    """{(step, probe): (speed, uncertainty or nan)} of one case. Refuses, naming the file and the
+    record, what is not the format (InputError, exit 2)."""
+    if not os.path.isfile(path):
+        raise InputError(f"{path}: file not found (expected measured data, docs/measured-data.md)")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        raise InputError(f"{path}: cannot be opened as HDF5 ({e})")
+    with f:
+        fmt_, ver = text_attr(f, "format"), f.attrs.get("version", None)
+        if fmt_ != "armorflow-measured":
+            raise InputError(f"{path}: format '{fmt_}' (expected 'armorflow-measured')")
+        if ver is None or int(np.asarray(ver).reshape(-1)[0]) != 1:
+            raise InputError(f"{path}: unknown version {ver} (this script reads version 1)")
+        if "probe_velocities" not in f:
+            raise InputError(f"{path}: no /probe_velocities records")
+        g = f["probe_velocities"]
+
+        def col(name, unit, required=True):
+            if name not in g:
+                if required:
+                    raise InputError(f"{path}: /probe_velocities/{name}: missing column")
+                return None
+            u = text_attr(g[name], "unit")
+            if u != unit:
+                raise InputError(f"{path}: /probe_velocities/{name}: wrong unit '{u}' (expected '{unit}')")
+            return g[name][()]
+
+        dec = lambda a: [x.decode() if isinstance(x, bytes) else str(x) for x in np.asarray(a).reshape(-1)]
+        cases, names = dec(col("case", "1")), dec(col("probe", "1"))
+        steps = np.asarray(col("step", "1")).astype(np.int64).reshape(-1)
+        speed = col("mean_speed", "m/s", required=False)
+        if speed is None:
+            vel = col("mean_velocity", "m/s", required=False)
+            if vel is None:
+                raise InputError(f"{path}: /probe_velocities: neither mean_speed nor mean_velocity")
+            speed = np.linalg.norm(np.asarray(vel, float).reshape(-1, 3), axis=1)
+        speed = np.asarray(speed, float).reshape(-1)
+        unc = col("uncertainty", "m/s", required=False)
+        unc = np.full(len(speed), np.nan) if unc is None else np.asarray(unc, float).reshape(-1)
+    n = len(names)
+    for what, a in (("case", cases), ("step", steps), ("speed", speed), ("uncertainty", unc)):
+        if len(a) != n:
+            raise InputError(f"{path}: /probe_velocities/{what}: shape mismatch: [{len(a)}] (expected [{n}])")
+    known = sorted(set(cases))
+    if case is None:
+        if len(known) != 1:
+            raise InputError(f"{path}: {len(known)} cases ({', '.join(known)}): choose one with --case")
+        case = known[0]
+    elif case not in known:
+        raise InputError(f"{path}: no case '{case}' (the file has: {', '.join(known)})")
+    out = {}
+    for i in range(n):
+        if cases[i] != case:
+            continue
+        if not np.isfinite(speed[i]) or speed[i] < 0:
+            raise InputError(f"{path}: /probe_velocities record {i} ({names[i]}, step {steps[i]}): "
+                             f"speed {speed[i]} (expected a finite value >= 0)")
+        out[(int(steps[i]), names[i])] = (float(speed[i]), float(unc[i]))
+    return case, out
+
+
+def match_measured(measured, steps, probe_names, path):
+    """Per flow step: measured speed, its uncertainty and measured minus simulated, NaN where the
+    probe has no measurement at that step. A measured probe or step the run lacks is refused."""
+    index = {n: i for i, n in enumerate(probe_names)}
+    by_step = {s["k"]: s for s in steps}
+    for (k, name) in measured:
+        if name not in index:
+            raise InputError(f"{path}: measured probe '{name}' (step {k}) is not a probe of the run "
+                             f"(cfd.probes: {', '.join(probe_names)})")
+        if k not in by_step or by_step[k]["probe_mean"] is None:
+            raise InputError(f"{path}: measured probe '{name}' at flow step {k}: the run has "
+                             f"{len(steps)} flow step(s) with probe data")
+    for s in steps:
+        m = np.full(len(probe_names), np.nan)
+        u = np.full(len(probe_names), np.nan)
+        for (k, name), (v, e) in measured.items():
+            if k == s["k"]:
+                m[index[name]], u[index[name]] = v, e
+        s["measured"], s["measured_unc"] = m, u
+        s["residual"] = m - s["probe_mean"] if s["probe_mean"] is not None else None
+
+
+# ---------------------------------------------------------------------------------------------
 # Per-step analysis
 # ---------------------------------------------------------------------------------------------
 def displacement(prev, cur):
@@ -301,6 +395,64 @@ def make_plots(plot_dir, steps, probes, extent_info, thresholds):
         fig.savefig(p, dpi=110, bbox_inches="tight")
         plt.close(fig)
         written.append(p)
+
+    if any(s.get("residual") is not None for s in steps):
+        written += plot_measured(plt, plot_dir, steps, probes)
+    return written
+
+
+def plot_measured(plt, plot_dir, steps, probes):
+    """The paper's fig. 8 (one panel per flow step: per probe location "yyy-zzz" across the
+    flume, measured dots with their uncertainty and the simulated line, along x) and fig. 9
+    (measured minus simulated per probe and flow step)."""
+    names = probes["names"]
+    if probes["position"] is not None:
+        pos = np.asarray(probes["position"], float).reshape(-1, 3)
+    else:
+        pos = np.column_stack([np.arange(len(names)), np.zeros(len(names)), np.zeros(len(names))])
+    # probe locations in the cross-section: "yyy-zzz" = cm from the left wall - cm above the bottom
+    label = [f"{round(100 * y):03d}-{round(100 * z):03d}" for y, z in pos[:, 1:]]
+    groups = sorted(set(label))
+    shown = [s for s in steps if s.get("residual") is not None]
+    written = []
+    fig, axes = plt.subplots(1, len(shown), figsize=(4.2 * len(shown), 4), sharey=True, squeeze=False)
+    for ax, s in zip(axes[0], shown):
+        for g_i, g in enumerate(groups):
+            idx = np.array([i for i in range(len(names)) if label[i] == g])
+            idx = idx[np.argsort(pos[idx, 0], kind="stable")]
+            c = f"C{g_i % 10}"
+            ax.plot(pos[idx, 0], s["probe_mean"][idx], "-", color=c, label=f"{g} N")
+            ok = idx[np.isfinite(s["measured"][idx])]
+            err = np.where(np.isfinite(s["measured_unc"][ok]), s["measured_unc"][ok], 0.0)
+            ax.errorbar(pos[ok, 0], s["measured"][ok], yerr=err, fmt="o", color=c, capsize=3,
+                        label=f"{g} F")
+        ax.set_xlabel("x (m, flume metre from the revetment start)")
+        ax.set_title(f"flow step {s['k']}")
+    axes[0][0].set_ylabel("mean speed (m/s)")
+    axes[0][-1].legend(fontsize=7, ncol=2)
+    fig.suptitle("measured (F, dots) and simulated (N, lines) probe speeds")
+    p = os.path.join(plot_dir, "probe_measured_vs_simulated.png")
+    fig.savefig(p, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    written.append(p)
+
+    fig, ax = plt.subplots(figsize=(max(7, 0.6 * len(names) * len(steps)), 4))
+    idx = np.arange(len(names))
+    w = 0.8 / max(len(steps), 1)
+    for j, s in enumerate(steps):
+        if s.get("residual") is not None:
+            r = np.where(np.isfinite(s["residual"]), s["residual"], 0.0)
+            ax.bar(idx + (j - (len(steps) - 1) / 2) * w, r, w, label=f"step {s['k']}")
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_xticks(idx)
+    ax.set_xticklabels(names, rotation=45)
+    ax.set_ylabel("measured - simulated speed (m/s)")
+    ax.set_title("probe speed differences (no bar: not measured)")
+    ax.legend()
+    p = os.path.join(plot_dir, "probe_differences.png")
+    fig.savefig(p, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    written.append(p)
     return written
 
 
@@ -314,6 +466,9 @@ def main(argv=None):
     ap.add_argument("--floor", default="auto",
                     help="height (m) of the bare ground for height differences where only one scan "
                          "has a stone: a number, 'auto' (lowest ball bottom of all scans) or 'nan'")
+    ap.add_argument("--measured", help="measured data (HDF5, docs/measured-data.md): probe speeds "
+                    "to set against the run's, by flow step and probe name")
+    ap.add_argument("--case", help="the measured case to use (default: the file's only case)")
     ap.add_argument("--no-plots", action="store_true")
     try:
         args = ap.parse_args(argv)
@@ -363,6 +518,17 @@ def main(argv=None):
             "probe_mean": None if ps is None else ps[0], "probe_std": None if ps is None else ps[1],
             "probe_samples": 0 if ps is None else ps[2]})
 
+    measured_case = None
+    if args.measured:
+        try:
+            if probes is None:
+                raise InputError(f"{results}: no /probes: the run has no probe data to compare")
+            measured_case, measured = read_measured_probes(args.measured, args.case)
+            match_measured(measured, steps, probes["names"], args.measured)
+        except InputError as e:
+            sys.stderr.write(f"flume_report: {e}\n")
+            return 2
+
     out = os.path.join(args.run_dir, "analysis.h5")
     tmp = out + ".tmp"
     try:
@@ -396,6 +562,14 @@ def main(argv=None):
                              meaning="standard deviation of speed (fluctuation) over the two-way stage")
                     names = np.array([n.encode() for n in probes["names"]])
                     write_ds(g, "names", names, "1", meaning="probe names, order of probe_mean")
+                if s.get("residual") is not None:
+                    src = dict(measured_file=os.path.abspath(args.measured), case=measured_case)
+                    write_ds(g, "probe_measured", s["measured"], "m/s", **src,
+                             meaning="measured mean speed per probe (order of names); NaN: not measured")
+                    write_ds(g, "probe_measured_uncertainty", s["measured_unc"], "m/s", **src,
+                             meaning="standard uncertainty of probe_measured; NaN: not stated")
+                    write_ds(g, "probe_residual", s["residual"], "m/s", **src,
+                             meaning="measured minus simulated mean speed (fig. 9); NaN: not measured")
         os.replace(tmp, out)
         written = [] if args.no_plots else make_plots(os.path.join(args.run_dir, "plots"), steps,
                                                       probes, (x0, y0, dx, nx, ny), thresholds)

@@ -10,3 +10,5 @@ mkdir -p "$(dirname "$work")"
 "$bin" run "$src/tests/integration/configs/flume_tiny.yaml" --out "$work"
 /usr/bin/python3 "$src/scripts/flume_report.py" "$work"
 /usr/bin/python3 "$src/tests/postprocess/check_flume_run.py" "$work"
+# Against measured data (flume_report.py --measured): residuals, figs. 8 and 9, refusals.
+/usr/bin/python3 "$src/tests/postprocess/check_flume_measured.py" "$bin" "$work"
