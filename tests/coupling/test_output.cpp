@@ -1,9 +1,11 @@
 // Run output: the HDF5 file reads back what was written, with units, after every interval.
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <malloc.h>
 
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 #include "armorflow/coupling/RunOutput.hpp"
@@ -23,6 +25,41 @@ std::vector<double> readDoubles(const std::string& file, const std::string& path
   H5Dclose(d);
   H5Fclose(f);
   return v;
+}
+
+std::string readText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// A snapshot like the coupled runs write: particle arrays from the DEM, cell fields from the CFD.
+void writeTypicalSnapshot(RunOutput& out, const GridSpec& g, std::size_t particles, int i) {
+  const std::size_t cells = g.cellCount();
+  std::vector<NamedArray> dem, cfd;
+  for (const char* name : {"position", "velocity", "angular_velocity", "force", "torque"})
+    dem.push_back({name, "SI", "particle", {particles, 3}, std::vector<double>(3 * particles, i), {}});
+  dem.push_back({"orientation", "1", "particle", {particles, 4}, std::vector<double>(4 * particles, 1), {}});
+  dem.push_back({"radius", "m", "particle", {particles}, std::vector<double>(particles, 0.02), {}});
+  dem.push_back({"id", "1", "particle", {particles}, {}, std::vector<std::uint64_t>(particles, 7)});
+  dem.push_back({"porosity", "1", "cell", {cells}, std::vector<double>(cells, 0.9), {}});
+  for (const char* name : {"velocity", "pressure", "porosity", "k", "epsilon"})
+    cfd.push_back({name, "SI", "cell", {cells}, std::vector<double>(cells, 0.5 * i), {}});
+  StepRecord r;
+  r.time = 0.01 * i;
+  r.step = static_cast<std::uint64_t>(i);
+  out.addStep(r);
+  out.addProbeSample(0.01 * i, {Vec3(i, 0, 0)}, {1.0 * i});
+  out.writeSnapshot(0.01 * i, static_cast<std::uint64_t>(i), 3, dem, cfd);
+}
+
+std::string tempRunDir(const std::string& tag) {
+  const auto dir = (std::filesystem::temp_directory_path() /
+                    ("armorflow-out-" + tag + "-" + std::to_string(::getpid()))).string();
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
 }
 }  // namespace
 
@@ -64,5 +101,70 @@ TEST(RunOutput, SeriesProbesAndSnapshotsReadBackAfterEachInterval) {
   EXPECT_NE(ss.str().find("Dimensions=\"3 3 4\""), std::string::npos) << ss.str();
   EXPECT_NE(ss.str().find("results.h5:/snapshots/000000/cfd/porosity"), std::string::npos);
   EXPECT_NE(ss.str().find("NumberOfElements=\"2\""), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+// Snapshots share the array layout they repeat; one that differs (here the particle count) gets
+// its own, and results.xmf still lists every snapshot with its own layout, in order.
+TEST(RunOutput, SnapshotsShareRepeatedLayoutsAndTheXdmfListsEachInOrder) {
+  const auto dir = tempRunDir("layouts");
+  GridSpec g;
+  g.counts = {3, 2, 2};
+  RunOutput out(dir, "t", g, "run: {name: t}\n");
+  out.setProbes({"a"}, {Vec3(0, 0, 0)});
+  const std::size_t counts[] = {2, 2, 3, 2, 2};
+  for (int i = 0; i < 5; ++i) writeTypicalSnapshot(out, g, counts[i], i + 1);
+  EXPECT_EQ(out.snapshotCount(), 5u);
+  EXPECT_EQ(out.layoutCount(), 2u);
+  const std::string x = readText(out.xdmfPath());
+  const std::regex particleGrid(
+      "<Grid Name=\"particles\" GridType=\"Uniform\">\\s*<Time Value=\"([0-9.e-]+)\"/>\\s*"
+      "<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"([0-9]+)\"[^]*?"
+      "results.h5:/snapshots/([0-9]+)/dem/position");
+  std::vector<std::string> seen;
+  for (std::sregex_iterator it(x.begin(), x.end(), particleGrid), end; it != end; ++it)
+    seen.push_back((*it)[3].str() + ":" + (*it)[2].str() + "@" + (*it)[1].str());
+  const std::vector<std::string> expected = {"000000:2@0.01", "000001:2@0.02", "000002:3@0.029999999999999999",
+                                             "000003:2@0.040000000000000001", "000004:2@0.050000000000000003"};
+  EXPECT_EQ(seen, expected) << x;
+  // Every snapshot's fluid block, each with the two porosities told apart.
+  std::size_t fluidBlocks = 0;
+  for (std::size_t p = 0; (p = x.find("<Grid Name=\"fluid\" GridType=\"Uniform\">", p)) != std::string::npos; ++p)
+    ++fluidBlocks;
+  EXPECT_EQ(fluidBlocks, 5u);
+  EXPECT_NE(x.find("results.h5:/snapshots/000004/cfd/porosity"), std::string::npos);
+  EXPECT_NE(x.find("Name=\"dem_porosity\""), std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+// The coupler's memory per output interval (the one-hour soak, bench/soak/README.md): with the
+// executables' allocation policy (freed memory is kept, never returned: common/Memory.hpp) the
+// heap is the high-water mark of everything ever allocated. Writing 100 more snapshots after a
+// warm-up of 20 must raise it by less than 32 KiB (about 330 B per snapshot; the index itself
+// holds 16 B each). Before the fix, results.xmf was built in memory at every output and each
+// snapshot kept its own array list: the heap grew by 1124 KiB over these 100 snapshots (2.6 times
+// the 437 KiB of results.xmf); with the fix by 0 KiB.
+TEST(RunOutput, HeapStaysBoundedOverManySnapshots) {
+  mallopt(M_MMAP_MAX, 0);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  mallopt(M_TOP_PAD, 0);
+  const auto dir = tempRunDir("heap");
+  GridSpec g;
+  g.counts = {8, 4, 4};
+  RunOutput out(dir, "t", g, "run: {name: t}\n");
+  out.setProbes({"a"}, {Vec3(0, 0, 0)});
+  int i = 0;
+  while (i < 20) writeTypicalSnapshot(out, g, 20, ++i);
+  const std::size_t before = mallinfo2().arena;
+  while (i < 120) writeTypicalSnapshot(out, g, 20, ++i);
+  const std::size_t after = mallinfo2().arena;
+  const std::size_t xdmfBytes = std::filesystem::file_size(out.xdmfPath());
+  std::cout << "heap " << before / 1024 << " KiB after 20 snapshots, " << after / 1024
+            << " KiB after 120 (+" << static_cast<double>(after - before) / 1024 << " KiB); results.xmf "
+            << xdmfBytes / 1024 << " KiB\n";
+  EXPECT_EQ(out.snapshotCount(), 120u);
+  EXPECT_EQ(out.layoutCount(), 1u);
+  EXPECT_GT(xdmfBytes, 120u * 3072);  // the index on disk does grow (about 3 KiB per snapshot)
+  EXPECT_LT(after - before, 32u * 1024);
   std::filesystem::remove_all(dir);
 }

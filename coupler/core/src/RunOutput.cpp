@@ -3,7 +3,9 @@
 #include <hdf5.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -299,16 +301,15 @@ RunOutput::RunOutput(std::string directory, const GridSpec& grid, const OutputPo
                             << keep.snapshots << " snapshots");
       }
       // Rebuild the XDMF entry from the snapshot file.
-      SnapshotInfo info;
-      info.group = "/snapshots/" + name;
-      info.hasFluid = false;
+      Layout info;
+      double time = 0;
       hid_t g = checkId(H5Gopen2(snaps, name.c_str(), H5P_DEFAULT), "open /snapshots/" + name + " (snapshots/" + name + ".h5)", h5Path_);
       {
         hid_t a = H5Aopen(g, "time", H5P_DEFAULT);
         double t = 0;
         H5Aread(a, H5T_NATIVE_DOUBLE, &t);
         H5Aclose(a);
-        info.time = t;
+        time = t;
       }
       for (const char* sub : {"dem", "cfd"}) {
         if (H5Lexists(g, sub, H5P_DEFAULT) <= 0) continue;
@@ -332,7 +333,7 @@ RunOutput::RunOutput(std::string directory, const GridSpec& grid, const OutputPo
         H5Gclose(sg);
       }
       H5Gclose(g);
-      snapshots_.push_back(std::move(info));
+      addSnapshot(time, std::move(info));
     }
     for (const auto& name : names)
       if (snapshotIndex(name).value_or(0) >= keep.snapshots) H5Ldelete(snaps, name.c_str(), H5P_DEFAULT);
@@ -450,10 +451,7 @@ void RunOutput::writeSnapshot(double time, std::uint64_t step, int stage,
                               const std::vector<NamedArray>& cfd) {
   const std::string name = snapshotName(snapshots_.size());
   const std::string file = dir_ + "/snapshots/" + name + ".h5";
-  SnapshotInfo info;
-  info.group = std::string("/snapshots/") + name;
-  info.time = time;
-  info.hasFluid = false;
+  Layout info;
   // 1. The snapshot, in a file of its own, written once.
   {
     const std::string tmp = partName(file);
@@ -504,12 +502,25 @@ void RunOutput::writeSnapshot(double time, std::uint64_t step, int stage,
     H5Gclose(snaps);
     check(rc, "link /snapshots/" + name + " to " + target, h5Path_);
   });
-  snapshots_.push_back(std::move(info));
+  addSnapshot(time, std::move(info));
   writeXdmf();
 }
 
+void RunOutput::addSnapshot(double time, Layout layout) {
+  auto it = std::find(layouts_.rbegin(), layouts_.rend(), layout);
+  if (it == layouts_.rend()) {
+    layouts_.push_back(std::move(layout));
+    it = layouts_.rbegin();
+  }
+  snapshots_.push_back({time, static_cast<std::uint32_t>(layouts_.rend() - it - 1)});
+}
+
 void RunOutput::writeXdmf() const {
-  std::ostringstream x;
+  // Written straight to the file: the index grows with every output interval, and a copy of it
+  // in memory would raise the coupler's heap by about three times its size each time.
+  const std::string tmp = partName(xdmfPath_);
+  std::ofstream x(tmp, std::ios::binary | std::ios::trunc);
+  if (!x) throw ioError("cannot create " + tmp + ": " + std::strerror(errno));
   x << std::setprecision(17);  // times and grid geometry exactly as in results.h5
   const auto& c = grid_.counts;
   x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
@@ -526,9 +537,12 @@ void RunOutput::writeXdmf() const {
     return dims.back() == 3 ? "Vector" : "Matrix";  // Matrix: n components (the quaternion)
   };
   x << "  <Grid Name=\"fluid\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  for (const auto& s : snapshots_) {
+  for (std::size_t i = 0; i < snapshots_.size(); ++i) {
+    const Layout& s = layouts_[snapshots_[i].layout];
     if (!s.hasFluid) continue;
-    x << "   <Grid Name=\"fluid\" GridType=\"Uniform\">\n    <Time Value=\"" << s.time << "\"/>\n"
+    const std::string group = "/snapshots/" + snapshotName(i);
+    x << "   <Grid Name=\"fluid\" GridType=\"Uniform\">\n    <Time Value=\"" << snapshots_[i].time
+      << "\"/>\n"
       << "    <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"" << c[2] + 1 << " "
       << c[1] + 1 << " " << c[0] + 1 << "\"/>\n"
       << "    <Geometry GeometryType=\"ORIGIN_DXDYDZ\">\n"
@@ -547,7 +561,7 @@ void RunOutput::writeXdmf() const {
       if (uses[label] > 1) label = name.substr(0, name.find('/')) + "_" + label;
       x << "    <Attribute Name=\"" << label << "\" AttributeType=\""
         << attrType(dims, true) << "\" Center=\"Cell\">\n";
-      items(s.group, name, dims, false);
+      items(group, name, dims, false);
       x << "    </Attribute>\n";
     }
     x << "   </Grid>\n";
@@ -555,35 +569,45 @@ void RunOutput::writeXdmf() const {
   x << "  </Grid>\n";
   auto pointGrid = [&](const char* gridName, const char* posName, std::size_t n,
                        const std::vector<std::pair<std::string, std::vector<std::uint64_t>>>& arrays,
-                       const SnapshotInfo& s) {
-    x << "   <Grid Name=\"" << gridName << "\" GridType=\"Uniform\">\n    <Time Value=\"" << s.time
+                       double time, const std::string& group) {
+    x << "   <Grid Name=\"" << gridName << "\" GridType=\"Uniform\">\n    <Time Value=\"" << time
       << "\"/>\n    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n
       << "\" NodesPerElement=\"1\">\n";
     // One vertex cell per point: the Xdmf3 reader makes no cells without the connectivity.
     x << "      <DataItem Dimensions=\"" << n << "\" NumberType=\"UInt\" Precision=\"8\" "
       << "Format=\"HDF\">results.h5:" << vertexIndexPath(n) << "</DataItem>\n"
       << "    </Topology>\n    <Geometry GeometryType=\"XYZ\">\n";
-    items(s.group, std::string("dem/") + posName, {n, 3}, false);
+    items(group, std::string("dem/") + posName, {n, 3}, false);
     x << "    </Geometry>\n";
     for (const auto& [name, dims] : arrays) {
       if (dims.empty() || dims[0] != n || name.find(posName) != std::string::npos) continue;
       const bool uint = name.find("id") != std::string::npos && name.find("id") + 2 == name.size();
       x << "    <Attribute Name=\"" << name.substr(name.find('/') + 1) << "\" AttributeType=\""
         << attrType(dims, false) << "\" Center=\"Node\">\n";
-      items(s.group, name, dims, uint);
+      items(group, name, dims, uint);
       x << "    </Attribute>\n";
     }
     x << "   </Grid>\n";
   };
   x << "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  for (const auto& s : snapshots_)
-    if (s.particles > 0) pointGrid("particles", "position", s.particles, s.particleArrays, s);
+  for (std::size_t i = 0; i < snapshots_.size(); ++i) {
+    const Layout& s = layouts_[snapshots_[i].layout];
+    if (s.particles > 0)
+      pointGrid("particles", "position", s.particles, s.particleArrays, snapshots_[i].time,
+                "/snapshots/" + snapshotName(i));
+  }
   x << "  </Grid>\n";
   x << "  <Grid Name=\"balls\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  for (const auto& s : snapshots_)
-    if (s.balls > 0) pointGrid("balls", "ball_position", s.balls, s.ballArrays, s);
+  for (std::size_t i = 0; i < snapshots_.size(); ++i) {
+    const Layout& s = layouts_[snapshots_[i].layout];
+    if (s.balls > 0)
+      pointGrid("balls", "ball_position", s.balls, s.ballArrays, snapshots_[i].time,
+                "/snapshots/" + snapshotName(i));
+  }
   x << "  </Grid>\n </Domain>\n</Xdmf>\n";
-  writeFileDurably(xdmfPath_, x.str());
+  x.close();
+  if (!x) throw ioError("cannot write " + tmp + ": " + std::strerror(errno));
+  commitFile(tmp, xdmfPath_);
 }
 
 }  // namespace armorflow::coupling

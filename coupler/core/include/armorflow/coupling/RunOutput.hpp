@@ -62,20 +62,31 @@ class RunOutput {
   const std::string& h5Path() const { return h5Path_; }
   const std::string& xdmfPath() const { return xdmfPath_; }
   std::size_t snapshotCount() const { return snapshots_.size(); }
+  // Distinct array layouts among the snapshots (1 while every snapshot has the same arrays).
+  std::size_t layoutCount() const { return layouts_.size(); }
   // What is on disk (the buffered rows not included: flush() first).
   OutputPosition position() const { return {seriesRows_, probeRows_, snapshots_.size()}; }
 
  private:
-  struct SnapshotInfo {
-    std::string group;
-    double time;
-    bool hasFluid;
+  // What results.xmf lists of a snapshot: its arrays (name in the snapshot file, shape) by kind.
+  // Snapshots nearly always repeat the previous layout, so each layout is kept once and a
+  // snapshot holds its time and the layout's index: the in-memory index grows by 16 bytes per
+  // output interval, not by the array list (the one-hour soak, bench/soak/README.md).
+  struct Layout {
+    bool hasFluid = false;
     std::vector<std::pair<std::string, std::vector<std::uint64_t>>> fluidArrays;  // name, shape
     std::size_t particles = 0;
     std::vector<std::pair<std::string, std::vector<std::uint64_t>>> particleArrays;
     std::size_t balls = 0;
     std::vector<std::pair<std::string, std::vector<std::uint64_t>>> ballArrays;
+    bool operator==(const Layout&) const = default;
   };
+  struct SnapshotInfo {
+    double time;             // s
+    std::uint32_t layout;    // index into layouts_
+  };
+  void addSnapshot(double time, Layout layout);
+  // Streams the index to results.xmf.part and renames it over results.xmf (no copy in memory).
   void writeXdmf() const;
   void writeBuffers(long fileId);
   // Copies results.h5, runs `body` on the copy (an open HDF5 file id), renames it over the file.
@@ -88,6 +99,7 @@ class RunOutput {
   std::vector<double> probeVel_, probeP_;
   std::size_t probeCount_ = 0;
   std::uint64_t seriesRows_ = 0, probeRows_ = 0;
+  std::vector<Layout> layouts_;
   std::vector<SnapshotInfo> snapshots_;
 };
 
