@@ -141,3 +141,30 @@ TEST(Faults, SilentPeerTimesOutAtStartup) {
   EXPECT_NE(r.err.find("sent nothing"), std::string::npos) << r.err;
   EXPECT_LT(r.detectSeconds, 8.0);
 }
+
+// A service that exits with an error code after a run it completed (a crash while it ends, or a
+// sanitizer report when it exits: scripts/sanitize.sh) fails the run: exit code 4, naming it.
+TEST(Faults, ServiceExitingWithAnErrorAfterTheRunFailsIt) {
+  const std::string dir = tempDir("exit-after-run");
+  {
+    std::ofstream wrap(dir + "/wrap.sh");
+    wrap << "\"$@\"\nexit 3\n";  // runs the real service, then fails
+  }
+  const auto res = run({bin("armorflow"), "run", src("tests/integration/configs/tiny.yaml"), "--out",
+                        dir + "/run", "--set",
+                        "services.dem.program=/bin/sh " + dir + "/wrap.sh " + bin("dem_service")},
+                       dir, 120s);
+  EXPECT_EQ(res.code, 4) << res.err;
+  const pid_t dem = childPid(res.err, "dem_service");
+  EXPECT_NE(res.err.find("dem_service (pid " + std::to_string(dem) + ") exited with code 3 after the run; its log: " +
+                         dir + "/run/logs/dem_service.log"),
+            std::string::npos)
+      << res.err;
+  // The run itself went to its end, and results.h5 holds every output that status.txt counts.
+  EXPECT_NE(readFile(dir + "/run/logs/dem_service.log").find("shutdown: run complete"), std::string::npos);
+  std::smatch m;
+  const std::string status = readFile(dir + "/run/status.txt");
+  ASSERT_TRUE(std::regex_search(status, m, std::regex("output_snapshots: ([0-9]+)"))) << status;
+  EXPECT_GT(std::stoi(m[1]), 2) << status;
+  EXPECT_EQ(h5py(dir + "/run/results.h5", "len(f['snapshots'])"), m[1].str()) << status;
+}

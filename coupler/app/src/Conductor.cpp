@@ -714,6 +714,9 @@ RunSummary Group::run() {
     shutdownPeers("run complete");
     out_->flush();
     children_.stopAll(std::chrono::milliseconds(3000));
+    // A service that fails after its last reply (a crash, or a sanitizer report when it exits:
+    // scripts/sanitize.sh) fails the run.
+    if (auto failed = children_.failedChild()) throw Error(ExitCode::ChildFailed, *failed);
     sum.message = "run complete";
   } catch (const Error& e) {
     sum.exitCode = static_cast<int>(e.code());

@@ -99,6 +99,7 @@ void ProcessGroup::stopAll(std::chrono::milliseconds grace) {
   if (waitFor(grace)) return;
   for (auto& c : children_) {
     if (c.reaped) continue;
+    c.signalled = true;
     ::kill(-c.pid, SIGTERM);
     ::kill(-c.pid, SIGCONT);  // a stopped (SIGSTOP) child must run to act on SIGTERM
   }
@@ -108,6 +109,15 @@ void ProcessGroup::stopAll(std::chrono::milliseconds grace) {
     ::kill(-c.pid, SIGKILL);
   }
   for (auto& c : children_) reap(c, true);
+}
+
+std::optional<std::string> ProcessGroup::failedChild() const {
+  for (const auto& c : children_) {
+    if (!c.reaped || c.signalled || (WIFEXITED(c.status) && WEXITSTATUS(c.status) == 0)) continue;
+    return c.name + " (pid " + std::to_string(c.pid) + ") " + describeStatus(c.status) +
+           " after the run; its log: " + c.logFile;
+  }
+  return std::nullopt;
 }
 
 std::vector<int> ProcessGroup::exitCodes() const {

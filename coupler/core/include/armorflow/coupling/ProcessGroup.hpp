@@ -18,6 +18,7 @@ struct ChildProcess {
   std::string logFile;
   bool reaped = false;
   int status = 0;
+  bool signalled = false;  // stopAll sent it SIGTERM or SIGKILL
 };
 
 class ProcessGroup {
@@ -38,6 +39,10 @@ class ProcessGroup {
   void stopAll(std::chrono::milliseconds grace);
   // Exit codes of the children after stopAll (-signal for a signal).
   std::vector<int> exitCodes() const;
+  // After stopAll: the first child that ended badly by itself (a nonzero exit code, or a signal
+  // stopAll did not send: a crash, or a sanitizer report when it exits), with its pid, status and
+  // log file; nothing when every child exited with code 0 or was stopped by stopAll.
+  std::optional<std::string> failedChild() const;
 
  private:
   void reap(ChildProcess& c, bool block);
