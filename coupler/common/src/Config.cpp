@@ -6,6 +6,8 @@
 #include <iomanip>
 #include <set>
 #include <sstream>
+#include <string_view>
+#include <unordered_map>
 
 #include "armorflow/common/Error.hpp"
 
@@ -443,34 +445,54 @@ std::string Schema::reference(const std::string& title) const {
 // ---------------------------------------------------------------- validation
 namespace {
 
-void checkValue(const KeySpec& spec, const YAML::Node& n, const std::string& where,
+using WhereOf = std::function<std::string(const std::string&)>;
+
+void checkValue(const KeySpec& spec, const YAML::Node& n, const WhereOf& whereOf,
                 const std::string& fullKey, std::vector<Issue>& issues);
 
+// Every node of `node` that lookup() reaches, by its dotted path: one walk of the document
+// instead of one from the root per declared key (a schema has some 450). As lookup(): only
+// scalar keys, the first of duplicate keys, maps only; a key with a '.' is never reached.
+void indexPaths(const YAML::Node& node, const std::string& path,
+                std::unordered_map<std::string, YAML::Node>& index) {
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    if (!it->first.IsScalar()) continue;
+    const std::string& k = it->first.Scalar();
+    if (k.find('.') != std::string::npos) continue;
+    std::string p = path.empty() ? k : path + "." + k;
+    const bool isMap = it->second.IsMap();
+    const auto [at, added] = index.emplace(std::move(p), it->second);
+    if (added && isMap) indexPaths(it->second, at->first, index);
+  }
+}
+
 void validateMap(const YAML::Node& node, const Schema& schema, const std::string& prefix,
-                 const std::string& file, const std::function<std::string(const std::string&)>& whereOf,
-                 std::vector<Issue>& issues) {
+                 const std::string& file, const WhereOf& whereOf, std::vector<Issue>& issues) {
   // Declared keys.
+  std::unordered_map<std::string, YAML::Node> present;
+  if (node.IsMap()) indexPaths(node, "", present);
   for (const auto& spec : schema.keys()) {
-    const YAML::Node n = lookup(node, spec.key);
+    const auto found = present.find(spec.key);
     const std::string full = prefix + spec.key;
-    if (!n || n.IsNull()) {
-      if (spec.required)
-        issues.push_back({whereOf(full), full, "<missing>",
-                          whereOf(full) + ": key '" + full + "' is required: expected " +
+    if (found == present.end() || !found->second || found->second.IsNull()) {
+      if (spec.required) {
+        const std::string where = whereOf(full);
+        issues.push_back({where, full, "<missing>",
+                          where + ": key '" + full + "' is required: expected " +
                               spec.expected() + " — " + spec.doc});
+      }
       continue;
     }
-    checkValue(spec, n, whereOf(full), full, issues);
+    checkValue(spec, found->second, whereOf, full, issues);
   }
-  // Unknown keys: walk the document and compare with declared keys and their parents.
-  std::set<std::string> declared, parents;
+  // Unknown keys: walk the document and compare with declared keys and their parents (views of
+  // the schema's own strings, sorted: the suggestions below go through them in this order).
+  std::set<std::string_view> declared, parents;
   for (const auto& spec : schema.keys()) {
-    declared.insert(spec.key);
-    std::string p;
-    for (const auto& part : splitKey(spec.key)) {
-      p = p.empty() ? part : p + "." + part;
-      if (p != spec.key) parents.insert(p);
-    }
+    const std::string_view key = spec.key;
+    declared.insert(key);
+    for (auto dot = key.find('.'); dot != std::string_view::npos; dot = key.find('.', dot + 1))
+      parents.insert(key.substr(0, dot));
   }
   std::function<void(const YAML::Node&, const std::string&)> walk = [&](const YAML::Node& n,
                                                                         const std::string& path) {
@@ -510,48 +532,57 @@ void validateMap(const YAML::Node& node, const Schema& schema, const std::string
         if (it->second.IsMap()) {
           walk(it->second, p);
         } else {
-          issues.push_back({whereOf(prefix + p), prefix + p, scalarText(it->second),
-                            whereOf(prefix + p) + ": key '" + prefix + p +
+          const std::string where = whereOf(prefix + p);
+          issues.push_back({where, prefix + p, scalarText(it->second),
+                            where + ": key '" + prefix + p +
                                 "' must be a section (a map of keys), got '" +
                                 scalarText(it->second) + "'"});
         }
         continue;
       }
+      const std::string where = whereOf(prefix + p);
       if (const std::string* why = schema.removedReason(p)) {
-        issues.push_back({whereOf(prefix + p), prefix + p, scalarText(it->second),
-                          whereOf(prefix + p) + ": key '" + prefix + p + "' is not accepted here: " + *why});
+        issues.push_back({where, prefix + p, scalarText(it->second),
+                          where + ": key '" + prefix + p + "' is not accepted here: " + *why});
         continue;
       }
-      // Suggest the closest declared key at this level.
+      // Suggest the closest declared key at this level: the first of the siblings (in sorted
+      // order) at the least edit distance, if that is at most 3. A sibling whose length differs
+      // by at least the best distance so far, or by more than 3, cannot change the answer.
+      const std::string parent = path.empty() ? "" : path + ".";
       std::vector<std::string> siblings;
       std::string best;
       std::size_t bestD = 1000;
-      for (const auto& d : declared) {
-        const std::string parent = path.empty() ? "" : path + ".";
-        if (d.rfind(parent, 0) != 0) continue;
-        std::string rest = d.substr(parent.size());
-        rest = rest.substr(0, rest.find('.'));
-        if (std::find(siblings.begin(), siblings.end(), rest) == siblings.end())
-          siblings.push_back(rest);
-        const auto dist = distance(rest, k);
+      for (auto d = declared.lower_bound(parent); d != declared.end() && d->starts_with(parent);
+           ++d) {
+        const auto dot = d->find('.', parent.size());
+        const std::string_view rest =
+            d->substr(parent.size(), dot == std::string_view::npos ? dot : dot - parent.size());
+        if (std::find(siblings.begin(), siblings.end(), rest) != siblings.end()) continue;
+        siblings.emplace_back(rest);
+        const std::size_t lengthGap = rest.size() > k.size() ? rest.size() - k.size()
+                                                             : k.size() - rest.size();
+        if (lengthGap > 3 || lengthGap >= bestD) continue;
+        const auto dist = distance(siblings.back(), k);
         if (dist < bestD) {
           bestD = dist;
-          best = rest;
+          best = siblings.back();
         }
       }
-      std::string msg = whereOf(prefix + p) + ": unknown key '" + prefix + p + "'";
+      std::string msg = where + ": unknown key '" + prefix + p + "'";
       if (bestD <= 3) msg += " (did you mean '" + best + "'?)";
       msg += "; valid keys here: " + joined(siblings);
-      issues.push_back({whereOf(prefix + p), prefix + p, scalarText(it->second), msg});
+      issues.push_back({where, prefix + p, scalarText(it->second), msg});
     }
   };
   (void)file;
   if (node.IsMap()) walk(node, "");
 }
 
-void checkValue(const KeySpec& spec, const YAML::Node& n, const std::string& where,
+void checkValue(const KeySpec& spec, const YAML::Node& n, const WhereOf& whereOf,
                 const std::string& full, std::vector<Issue>& issues) {
   auto bad = [&](const std::string& why) {
+    const std::string where = whereOf(full);
     issues.push_back({where, full, scalarText(n),
                       where + ": key '" + full + "' = '" + scalarText(n) + "': " + why +
                           "expected " + spec.expected()});
@@ -599,6 +630,7 @@ void checkValue(const KeySpec& spec, const YAML::Node& n, const std::string& whe
     case Type::List: {
       if (!n.IsSequence()) return bad("");
       if (n.size() < spec.minCount || n.size() > spec.maxCount) return bad("wrong length; ");
+      const std::string where = whereOf(full);
       std::size_t i = 0;
       for (const auto& item : n) {
         const std::string itemKey = full + "[" + std::to_string(i) + "]";
