@@ -311,6 +311,14 @@ def write_ds(g, name, data, unit, **attrs):
 # ---------------------------------------------------------------------------------------------
 # Plots
 # ---------------------------------------------------------------------------------------------
+def save(plt, fig, plot_dir, name):
+    """Writes fig as plot_dir/name (PNG, 110 dpi), closes it and returns the path."""
+    path = os.path.join(plot_dir, name)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
 def make_plots(plot_dir, steps, probes, extent_info, thresholds):
     import matplotlib
     matplotlib.use("Agg")
@@ -336,10 +344,7 @@ def make_plots(plot_dir, steps, probes, extent_info, thresholds):
         ax.set_title(f"flow step {s['k']}: scan t = {s['time']:.3g} s minus t = {s['prev_time']:.3g} s\n"
                      "blue erosion, red deposition")
         ax.set_aspect("equal")
-        p = os.path.join(plot_dir, f"height_difference_step{s['k']:02d}.png")
-        fig.savefig(p, dpi=110, bbox_inches="tight")
-        plt.close(fig)
-        written.append(p)
+        written.append(save(plt, fig, plot_dir, f"height_difference_step{s['k']:02d}.png"))
 
     # displaced-stone counts
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -352,10 +357,7 @@ def make_plots(plot_dir, steps, probes, extent_info, thresholds):
     ax.set_xlabel("flow step")
     ax.set_ylabel("displaced stones")
     ax.legend()
-    p = os.path.join(plot_dir, "displaced_counts.png")
-    fig.savefig(p, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    written.append(p)
+    written.append(save(plt, fig, plot_dir, "displaced_counts.png"))
 
     if probes is not None and any(s["probe_mean"] is not None for s in steps):
         names = probes["names"]
@@ -374,10 +376,7 @@ def make_plots(plot_dir, steps, probes, extent_info, thresholds):
         ax.set_ylabel("mean speed over two-way stage (m/s)")
         ax.set_title("probe speed along the flow")
         ax.legend()
-        p = os.path.join(plot_dir, "probe_speed_along_flow.png")
-        fig.savefig(p, dpi=110, bbox_inches="tight")
-        plt.close(fig)
-        written.append(p)
+        written.append(save(plt, fig, plot_dir, "probe_speed_along_flow.png"))
 
         fig, ax = plt.subplots(figsize=(max(7, 0.6 * len(names) * len(steps)), 4))
         idx = np.arange(len(names))
@@ -391,10 +390,7 @@ def make_plots(plot_dir, steps, probes, extent_info, thresholds):
         ax.set_ylabel("speed mean ± std (m/s)")
         ax.set_title("probe mean speed and fluctuation per flow step")
         ax.legend()
-        p = os.path.join(plot_dir, "probe_stats.png")
-        fig.savefig(p, dpi=110, bbox_inches="tight")
-        plt.close(fig)
-        written.append(p)
+        written.append(save(plt, fig, plot_dir, "probe_stats.png"))
 
     if any(s.get("residual") is not None for s in steps):
         written += plot_measured(plt, plot_dir, steps, probes)
@@ -431,10 +427,7 @@ def plot_measured(plt, plot_dir, steps, probes):
     axes[0][0].set_ylabel("mean speed (m/s)")
     axes[0][-1].legend(fontsize=7, ncol=2)
     fig.suptitle("measured (F, dots) and simulated (N, lines) probe speeds")
-    p = os.path.join(plot_dir, "probe_measured_vs_simulated.png")
-    fig.savefig(p, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    written.append(p)
+    written.append(save(plt, fig, plot_dir, "probe_measured_vs_simulated.png"))
 
     fig, ax = plt.subplots(figsize=(max(7, 0.6 * len(names) * len(steps)), 4))
     idx = np.arange(len(names))
@@ -449,10 +442,7 @@ def plot_measured(plt, plot_dir, steps, probes):
     ax.set_ylabel("measured - simulated speed (m/s)")
     ax.set_title("probe speed differences (no bar: not measured)")
     ax.legend()
-    p = os.path.join(plot_dir, "probe_differences.png")
-    fig.savefig(p, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    written.append(p)
+    written.append(save(plt, fig, plot_dir, "probe_differences.png"))
     return written
 
 
