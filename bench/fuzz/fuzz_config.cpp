@@ -30,9 +30,20 @@ void readEveryKey(const config::Config& c, const config::Schema& s) {
       case config::Type::Vector3: (void)c.vector3(k.key); break;
       case config::Type::NumberList: (void)c.numberList(k.key); break;
       case config::Type::List:
+        // Each field present in an item, as the engines read them (config::item*).
         for (const auto& item : c.listItems(k.key))
-          for (const auto& f : k.item->keys())
-            if (f.type == config::Type::Number && item[f.key]) (void)config::itemNumber(item, f.key);
+          for (const auto& f : k.item->keys()) {
+            if (!item[f.key] || item[f.key].IsNull()) continue;
+            switch (f.type) {
+              case config::Type::Number:
+              case config::Type::Integer: (void)config::itemNumber(item, f.key); break;
+              case config::Type::String:
+              case config::Type::Choice: (void)config::itemString(item, f.key); break;
+              case config::Type::Vector3: (void)config::itemVector3(item, f.key); break;
+              case config::Type::NumberList: (void)config::itemNumberList(item, f.key); break;
+              default: break;
+            }
+          }
         break;
       case config::Type::Map: (void)c.node(k.key); break;
     }

@@ -209,6 +209,23 @@ TEST(Config, DefaultsValidAndBadValuesNamed) {
   EXPECT_THROW(readCfdSettings(config::Config(cross, schema)), Error);
 }
 
+// Found by the standalone fuzz driver (fuzz_run_settings_standalone -seed=7, mutation 18578 of
+// configs/default.yaml): a prism corner written "0x10" passed validation (std::stod reads it as
+// 16) and then threw YAML::TypedBadConversion out of readCfdSettings (yaml-cpp's as<double>()).
+TEST(Obstacles, PrismCornerIsReadAsValidationReadsIt) {
+  config::Schema schema;
+  declareCfdConfig(schema);
+  const auto doc = config::Document::fromString(
+      "obstacles:\n  prisms:\n    - {xMin: 0.0, xMax: 0.6, yz: [0.0, 0.0, 0.6, 0.0, 0.2, 0x10]}\n",
+      "hex.yaml");
+  config::validateOrThrow(doc, schema);
+  const CfdSettings s = readCfdSettings(config::Config(doc, schema));
+  ASSERT_EQ(s.prisms.size(), 1u);
+  EXPECT_EQ(s.prisms[0].yz[1][0], 0.6);
+  EXPECT_EQ(s.prisms[0].yz[2][0], 0.2);
+  EXPECT_EQ(s.prisms[0].yz[2][1], 16.0);
+}
+
 // A ramped prism (the revetment core with ramps, docs/revetment.md): the blocked cells are
 // exactly the cells whose centre lies in the section scaled by s(x) about (y, z) = (0, 0), with
 // s rising 0 -> 1 over rampUpstream and falling 1 -> 0 over rampDownstream; ramps longer than

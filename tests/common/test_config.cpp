@@ -176,3 +176,36 @@ TEST(Config, KeyThatIsNotANameIsAnIssueNotACrash) {
         << e.what();
   }
 }
+
+TEST(Config, ItemNumberListReadsEveryNumberValidationAccepts) {
+  // Found by the standalone fuzz driver (fuzz_run_settings_standalone -seed=7, mutation 18578):
+  // validation reads numbers with std::stod, which takes "0x10" (16) and a leading blank, but
+  // the CFD prism and DEM polygon readers used yaml-cpp's as<double>(), which refuses both, so a
+  // config that passed validation threw YAML::TypedBadConversion out of `armorflow check`.
+  Schema s;
+  Schema prism;
+  prism.numberList("yz", std::nullopt, -100, 100, 2, 6, "m", "corners");
+  s.list("prisms", prism, 0, 10, "prisms");
+  const auto doc =
+      Document::fromString("prisms:\n  - {yz: [0.0, 0x10, ' 0.5', 1e1]}\n", "case.yaml");
+  ASSERT_TRUE(validate(doc, s).empty());
+  const auto items = Config(doc, s).listItems("prisms");
+  ASSERT_EQ(items.size(), 1u);
+  EXPECT_EQ(itemNumberList(items[0], "yz"), (std::vector<double>{0.0, 16.0, 0.5, 10.0}));
+  // Unvalidated input (a service reading its section) is refused with the field named.
+  const auto bad = Document::fromString("prisms:\n  - {yz: [1, abc]}\n  - {yz: 3}\n", "bad.yaml");
+  const auto badItems = Config(bad, s).listItems("prisms");
+  try {
+    (void)itemNumberList(badItems[0], "yz");
+    FAIL() << "no exception";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::Config);
+    EXPECT_STREQ(e.what(), "list item field 'yz' = '[1, abc]' has a non-number");
+  }
+  try {
+    (void)itemNumberList(badItems[1], "yz");
+    FAIL() << "no exception";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "list item field 'yz' must be a list of numbers");
+  }
+}

@@ -103,3 +103,15 @@ TEST(ReadRunSettings, ThreadsReadingAtOnceGetWhatOneThreadGets) {
     EXPECT_EQ(ends[t], t % 2 ? externalEnd : armorflowEnd) << "thread " << t;
   }
 }
+
+TEST(ReadRunSettings, FuzzedPrismCornerInHexIsReadNotThrownOut) {
+  // The input the standalone fuzz driver found (fuzz_run_settings_standalone -seed=7, mutation
+  // 18578): configs/default.yaml with a CFD prism corner written 0x10. Validation accepted it
+  // and readRunSettings() then threw YAML::TypedBadConversion (not armorflow::Error), so
+  // `armorflow check` died with an internal error.
+  const auto doc = config::Document::load(
+      src("configs/default.yaml"),
+      {"cfd.obstacles.prisms=[{xMin: 0.0, xMax: 0.6, yz: [0.0, 0.0, 0.6, 0.0, 0.2, 0x10]}]"});
+  const RunSettings s = readRunSettings(doc);
+  EXPECT_NE(s.cfdYaml.find("0x10"), std::string::npos) << s.cfdYaml;
+}

@@ -133,6 +133,29 @@ dem:
   EXPECT_DOUBLE_EQ(m.criticalTimeStep(), m.timeStep());
 }
 
+TEST(Settings, PolygonVerticesAreReadAsValidationReadsThem) {
+  // As the prism corners of the CFD (tests/cfd Obstacles.PrismCornerIsReadAsValidationReadsIt,
+  // found by fuzzing): "0x10" and " 0.1" pass validation (std::stod) and must read back, not
+  // throw yaml-cpp's TypedBadConversion out of readDemSettings.
+  const auto doc = config::Document::fromString(R"(
+dem:
+  scenario: particles
+  particles:
+    - {position: [0, 0, 0.02], radius: 0.01}
+  walls:
+    polygons:
+      - {vertices: [0, 0, ' 0.1', 0x1, 0, 0.1, 0, 1, 0.1]}
+)",
+                                                "hex.yaml");
+  const config::Schema schema = fullSchema();
+  config::validateOrThrow(doc, schema);
+  const DemSettings s = readDemSettings(config::Config(doc, schema, "dem."));
+  ASSERT_EQ(s.polygons.size(), 1u);
+  ASSERT_EQ(s.polygons[0].vertices.size(), 3u);
+  EXPECT_EQ(s.polygons[0].vertices[0].z(), 0.1);
+  EXPECT_EQ(s.polygons[0].vertices[1].x(), 1.0);
+}
+
 TEST(Registry, EveryEntryBuildsAModelOfItsName) {
   EXPECT_GE(contactModelRegistry().size(), 2u);
   for (const auto& e : contactModelRegistry()) {

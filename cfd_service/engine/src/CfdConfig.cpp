@@ -230,8 +230,8 @@ CfdSettings readCfdSettings(const config::Config& c) {
     if (!yz || !yz.IsSequence() || yz.size() != 6)
       throw configError(c.where("obstacles.prisms") +
                         ": obstacles.prisms[].yz must be 6 numbers y1, z1, y2, z2, y3, z3 (m)");
-    for (std::size_t k = 0; k < 3; ++k)
-      p.yz[k] = {yz[2 * k].as<double>(), yz[2 * k + 1].as<double>()};
+    const std::vector<double> v = config::itemNumberList(it, "yz");  // read as validated
+    for (std::size_t k = 0; k < 3; ++k) p.yz[k] = {v[2 * k], v[2 * k + 1]};
     p.rampUpstream = it["rampUpstream"] ? config::itemNumber(it, "rampUpstream") : 0.0;
     p.rampDownstream = it["rampDownstream"] ? config::itemNumber(it, "rampDownstream") : 0.0;
     if (p.xMax <= p.xMin || p.rampUpstream + p.rampDownstream > p.xMax - p.xMin + 1e-12)

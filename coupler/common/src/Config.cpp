@@ -763,5 +763,17 @@ std::array<double, 3> itemVector3(const YAML::Node& item, const std::string& fie
   }
   return out;
 }
+std::vector<double> itemNumberList(const YAML::Node& item, const std::string& field) {
+  const YAML::Node n = item[field];
+  if (!n || !n.IsSequence())
+    throw Error(ExitCode::Config, "list item field '" + field + "' must be a list of numbers");
+  std::vector<double> out(n.size());
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    if (!toDouble(n[i], out[i]))
+      throw Error(ExitCode::Config, "list item field '" + field + "' = '" + scalarText(n) +
+                                        "' has a non-number");
+  }
+  return out;
+}
 
 }  // namespace armorflow::config

@@ -183,8 +183,9 @@ DemSettings readDemSettings(const config::Config& c) {
       throw configError(c.where("walls.polygons") +
                         ": dem.walls.polygons[].vertices needs 3 numbers per vertex, ≥ 3 vertices");
     PolygonSpec poly;
-    for (std::size_t k = 0; k < v.size(); k += 3)
-      poly.vertices.emplace_back(v[k].as<double>(), v[k + 1].as<double>(), v[k + 2].as<double>());
+    const std::vector<double> xyz = config::itemNumberList(item, "vertices");  // read as validated
+    for (std::size_t k = 0; k < xyz.size(); k += 3)
+      poly.vertices.emplace_back(xyz[k], xyz[k + 1], xyz[k + 2]);
     s.polygons.push_back(std::move(poly));
   }
 #ifdef ARMORFLOW_DEM_HAS_REVETMENT

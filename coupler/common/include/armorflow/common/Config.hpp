@@ -154,5 +154,8 @@ class Config {
 double itemNumber(const YAML::Node& item, const std::string& field);
 std::string itemString(const YAML::Node& item, const std::string& field);
 std::array<double, 3> itemVector3(const YAML::Node& item, const std::string& field);
+// A list of numbers of any length (the caller checks the count), each read as validation reads
+// a number (a value that passed validation reads back; yaml-cpp's as<double>() would refuse some).
+std::vector<double> itemNumberList(const YAML::Node& item, const std::string& field);
 
 }  // namespace armorflow::config
