@@ -29,7 +29,8 @@ add_library(armorflow_analysis
   src/RunCache.cpp
   src/DiagnosisFit.cpp
   src/Diagnosis.cpp
-  src/DiagnosisReport.cpp)
+  src/DiagnosisReport.cpp
+  src/JsonText.cpp)
 add_library(armorflow::analysis ALIAS armorflow_analysis)
 target_include_directories(armorflow_analysis PUBLIC include PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(armorflow_analysis

@@ -14,6 +14,7 @@
 #include <set>
 #include <sstream>
 
+#include "JsonText.hpp"
 #include "armorflow/analysis/MeasuredFile.hpp"
 #include "armorflow/analysis/SimulatedRecords.hpp"
 #include "armorflow/common/Error.hpp"
@@ -41,45 +42,6 @@ std::string stopText(nlopt::result r) {
     case nlopt::MAXTIME_REACHED: return "time limit";
     default: return "stopped (" + std::to_string(static_cast<int>(r)) + ")";
   }
-}
-
-std::string json(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    switch (c) {
-      case '"': o += "\\\""; break;
-      case '\\': o += "\\\\"; break;
-      case '\n': o += "\\n"; break;
-      case '\t': o += "\\t"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char b[8];
-          std::snprintf(b, sizeof b, "\\u%04x", c);
-          o += b;
-        } else {
-          o += c;
-        }
-    }
-  }
-  return o + "\"";
-}
-
-std::string json(double v) { return std::isfinite(v) ? exactText(v) : "null"; }
-
-std::string json(const std::optional<double>& v) { return v ? json(*v) : "null"; }
-
-std::string metricsJson(const std::vector<Metrics>& ms) {
-  std::ostringstream o;
-  o << "{";
-  for (std::size_t i = 0; i < ms.size(); ++i) {
-    const auto& m = ms[i];
-    o << (i ? ", " : "") << json(quantityName(m.quantity)) << ": {\"unit\": " << json(quantityUnit(m.quantity))
-      << ", \"n\": " << m.n << ", \"bias\": " << json(m.bias) << ", \"rmse\": " << json(m.rmse)
-      << ", \"bias_sigma\": " << json(m.biasSigma) << ", \"rmse_sigma\": " << json(m.rmseSigma)
-      << ", \"chi2\": " << json(m.chi2) << "}";
-  }
-  o << "}";
-  return o.str();
 }
 
 std::string fmt(double v, int prec = 6) {
@@ -441,15 +403,7 @@ void writeCalibrationJson(const CalibrationResult& r, const CalibrationOptions& 
       << (i + 1 < r.runs.size() ? "," : "") << "\n";
   }
   j << "  ]\n}\n";
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << j.str();
-    if (!out) throw ioError("cannot write " + tmp);
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) throw ioError("cannot rename " + tmp + " to " + path + ": " + ec.message());
+  writeJsonFile(path, j.str());
 }
 
 }  // namespace armorflow::analysis

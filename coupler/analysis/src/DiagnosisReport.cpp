@@ -17,6 +17,7 @@
 
 #include "DiagnosePlotsScript.hpp"
 #include "DiagnosisPattern.hpp"
+#include "JsonText.hpp"
 #include "armorflow/analysis/ParameterSpace.hpp"
 #include "armorflow/common/Error.hpp"
 
@@ -36,56 +37,6 @@ std::string signedSigma(double z) {
   std::ostringstream o;
   o.precision(3);
   o << (z >= 0 ? "+" : "") << z << " sigma";
-  return o.str();
-}
-
-std::string json(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    switch (c) {
-      case '"':
-        o += "\\\"";
-        break;
-      case '\\':
-        o += "\\\\";
-        break;
-      case '\n':
-        o += "\\n";
-        break;
-      case '\t':
-        o += "\\t";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char b[8];
-          std::snprintf(b, sizeof b, "\\u%04x", c);
-          o += b;
-        } else {
-          o += c;
-        }
-    }
-  }
-  return o + "\"";
-}
-
-std::string json(const char* s) { return json(std::string(s)); }
-std::string json(double v) { return std::isfinite(v) ? exactText(v) : "null"; }
-std::string json(const std::optional<double>& v) { return v ? json(*v) : "null"; }
-std::string jsonBool(bool v) { return v ? "true" : "false"; }
-
-std::string metricsJson(const std::vector<Metrics>& ms, const std::string& indent) {
-  std::ostringstream o;
-  o << "{";
-  for (std::size_t i = 0; i < ms.size(); ++i) {
-    const auto& m = ms[i];
-    o << (i ? "," : "") << "\n"
-      << indent << "  " << json(quantityName(m.quantity))
-      << ": {\"unit\": " << json(quantityUnit(m.quantity)) << ", \"n\": " << m.n
-      << ", \"bias\": " << json(m.bias) << ", \"rmse\": " << json(m.rmse)
-      << ", \"bias_sigma\": " << json(m.biasSigma) << ", \"rmse_sigma\": " << json(m.rmseSigma)
-      << ", \"chi2\": " << json(m.chi2) << "}";
-  }
-  o << (ms.empty() ? "" : "\n" + indent) << "}";
   return o.str();
 }
 
@@ -404,15 +355,7 @@ void writeDiagnosisJson(const DiagnosisResult& r, const DiagnosisOptions& o,
   j << "  ],\n  \"runs\": {\"made\": " << r.runsMade << ", \"reused\": " << r.runsReused
     << ", \"wall_seconds\": " << json(r.wallSeconds)
     << ", \"interrupted\": " << jsonBool(r.interrupted) << "}\n}\n";
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << j.str();
-    if (!out) throw ioError("cannot write " + tmp);
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) throw ioError("cannot rename " + tmp + " to " + path + ": " + ec.message());
+  writeJsonFile(path, j.str());
 }
 
 void writeDiagnosisMarkdown(const DiagnosisResult& r, const DiagnosisOptions& o,

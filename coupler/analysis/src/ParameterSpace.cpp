@@ -40,18 +40,6 @@ KeyPath splitIndexed(const std::string& key) {
   return p;
 }
 
-std::size_t distance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j)
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1])});
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
-}
-
 config::Schema schemaFor(const config::Document& doc) {
   const YAML::Node solver = doc.at("services.cfd.solver");
   return coupling::runSchema(solver && solver.IsScalar() ? solver.Scalar() : "armorflow");
@@ -77,7 +65,7 @@ config::KeySpec specOf(const config::Schema& schema, const std::string& key) {
     std::string best;
     std::size_t bestD = 1000;
     for (const auto& k : schema.keys()) {
-      const std::size_t d = distance(key, k.key);
+      const std::size_t d = config::editDistance(key, k.key);
       if (d < bestD) {
         bestD = d;
         best = k.key;
@@ -128,13 +116,13 @@ std::string exactText(double v) {
 }
 
 Parameter parseParameter(const std::string& text) {
-  const auto eq = text.find('=');
-  const auto colon = text.find(':', eq == std::string::npos ? 0 : eq);
-  if (eq == std::string::npos || eq == 0 || colon == std::string::npos)
+  const auto kv = config::splitAssignment(text);
+  const auto colon = kv ? kv->second.find(':') : std::string::npos;
+  if (!kv || colon == std::string::npos)
     throw Error(ExitCode::Usage, "--key '" + text + "': expected KEY=LOWER:UPPER, e.g. dem.contact.stone.mu=0.3:0.9");
   Parameter p;
-  p.key = text.substr(0, eq);
-  const std::string lo = text.substr(eq + 1, colon - eq - 1), hi = text.substr(colon + 1);
+  p.key = kv->first;
+  const std::string lo = kv->second.substr(0, colon), hi = kv->second.substr(colon + 1);
   auto parse = [&](const std::string& s, const char* which) {
     double v = 0;
     std::size_t used = 0;

@@ -101,8 +101,9 @@ std::string joined(const std::vector<std::string>& v) {
   return s;
 }
 
-// Edit distance for "did you mean" hints.
-std::size_t distance(const std::string& a, const std::string& b) {
+}  // namespace
+
+std::size_t editDistance(const std::string& a, const std::string& b) {
   std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
   for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
   for (std::size_t i = 1; i <= a.size(); ++i) {
@@ -114,7 +115,11 @@ std::size_t distance(const std::string& a, const std::string& b) {
   return prev[b.size()];
 }
 
-}  // namespace
+std::optional<std::pair<std::string, std::string>> splitAssignment(const std::string& text) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0) return std::nullopt;
+  return std::make_pair(text.substr(0, eq), text.substr(eq + 1));
+}
 
 // ---------------------------------------------------------------- Document
 Document Document::load(const std::string& path, const std::vector<std::string>& overrides) {
@@ -143,11 +148,10 @@ Document Document::fromString(const std::string& text, const std::string& name,
 }
 
 void Document::applyOverride(const std::string& assignment) {
-  const auto eq = assignment.find('=');
-  if (eq == std::string::npos || eq == 0)
+  const auto kv = splitAssignment(assignment);
+  if (!kv)
     throw Error(ExitCode::Config, "--set '" + assignment + "': expected key=value (e.g. dem.contact.kn=1e8)");
-  const std::string key = assignment.substr(0, eq);
-  const std::string text = assignment.substr(eq + 1);
+  const auto& [key, text] = *kv;
   YAML::Node value;
   try {
     value = YAML::Load(text);
@@ -563,7 +567,7 @@ void validateMap(const YAML::Node& node, const Schema& schema, const std::string
         const std::size_t lengthGap = rest.size() > k.size() ? rest.size() - k.size()
                                                              : k.size() - rest.size();
         if (lengthGap > 3 || lengthGap >= bestD) continue;
-        const auto dist = distance(siblings.back(), k);
+        const auto dist = editDistance(siblings.back(), k);
         if (dist < bestD) {
           bestD = dist;
           best = siblings.back();

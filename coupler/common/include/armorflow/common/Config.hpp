@@ -11,6 +11,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace armorflow::config {
@@ -157,5 +158,12 @@ std::array<double, 3> itemVector3(const YAML::Node& item, const std::string& fie
 // A list of numbers of any length (the caller checks the count), each read as validation reads
 // a number (a value that passed validation reads back; yaml-cpp's as<double>() would refuse some).
 std::vector<double> itemNumberList(const YAML::Node& item, const std::string& field);
+
+// "KEY=VALUE" split at the first '=', the form of --set and of the analysis's --key KEY=LO:HI;
+// nullopt when there is no '=' or the key is empty.
+std::optional<std::pair<std::string, std::string>> splitAssignment(const std::string& text);
+
+// Levenshtein edit distance, for the "did you mean" hints of unknown keys.
+std::size_t editDistance(const std::string& a, const std::string& b);
 
 }  // namespace armorflow::config
