@@ -48,6 +48,7 @@ TEST(ForceConfig, DefaultsEqualTheStructDefaults) {
   EXPECT_EQ(s.history.maxSamples, d.history.maxSamples);
   EXPECT_EQ(s.turbulentDispersion.seed, d.turbulentDispersion.seed);
   EXPECT_FALSE(s.lift.enabled);
+  EXPECT_EQ(s.lift.coefficient, 1.0);
   EXPECT_TRUE(s.wallCorrection.walls.empty());
   // Every key is documented with a description.
   for (const auto& k : schema.keys()) EXPECT_FALSE(k.doc.empty()) << k.key;

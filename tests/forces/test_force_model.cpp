@@ -141,7 +141,8 @@ TEST(ForceModel, HistoryForceAfterStepInFluidVelocity) {
 
 TEST(ForceModel, SaffmanLiftInLinearShear) {
   // u = (κ z, 0, 0) on the grid; cell vorticity by central differences is exact for a linear
-  // field: ω = (0, κ, 0). A sphere at rest is lifted towards +z; value equal to the law (1e-12).
+  // field: ω = (0, κ, 0). A sphere at rest is lifted towards +z; value equal to the law (1e-12),
+  // and C_L times it with lift.coefficient = C_L.
   ForceSettings s;
   s.lift.enabled = true;
   s.interpolation = InterpolationMethod::Trilinear;
@@ -160,6 +161,11 @@ TEST(ForceModel, SaffmanLiftInLinearShear) {
       saffmanMeiLiftForce(1e-3, 1000, 1e-3, Vec3(kappa * 0.43, 0, 0), Vec3(0, kappa, 0));
   EXPECT_GT(f[0].lift.z(), 0.0);
   EXPECT_NEAR((f[0].lift - expected).norm(), 0.0, 1e-12 * expected.norm());
+  // lift.coefficient C_L scales the law (a fresh model: no memory of the call above).
+  s.lift.coefficient = 0.37;
+  ParticleForceModel scaled(s);
+  scaled.compute(flow, p, 0.0, 1e-3, f);
+  EXPECT_NEAR((f[0].lift - 0.37 * expected).norm(), 0.0, 1e-12 * expected.norm());
 }
 
 TEST(ForceModel, PressureGradientFromPressureField) {

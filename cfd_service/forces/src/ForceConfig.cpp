@@ -20,6 +20,8 @@ void declareForceConfig(armorflow::config::Schema& schema) {
                  "pressure-gradient force -V grad(p_d), p_d the dynamic pressure");
   schema.boolean("buoyancy.enabled", d.buoyancy, "buoyancy -rho V g");
   schema.boolean("lift.enabled", d.lift.enabled, "Saffman-Mei shear lift");
+  schema.number("lift.coefficient", d.lift.coefficient, 0.0, 10.0, "-",
+                "factor C_L on the Saffman-Mei lift (1 = the law; calibration/diagnosis)");
   schema.boolean("added_mass.enabled", d.addedMass.enabled, "added mass C_m rho V (Du/Dt - dv/dt)");
   schema.number("added_mass.coefficient", d.addedMass.coefficient, 0.0, 5.0, "-",
                 "added-mass coefficient C_m (0.5 for an isolated sphere)");
@@ -60,6 +62,7 @@ ForceSettings readForceSettings(const armorflow::config::Config& c) {
   s.pressureGradient = c.boolean("pressure_gradient.enabled");
   s.buoyancy = c.boolean("buoyancy.enabled");
   s.lift.enabled = c.boolean("lift.enabled");
+  s.lift.coefficient = c.number("lift.coefficient");
   s.addedMass.enabled = c.boolean("added_mass.enabled");
   s.addedMass.coefficient = c.number("added_mass.coefficient");
   s.history.enabled = c.boolean("history.enabled");

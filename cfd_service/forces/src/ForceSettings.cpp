@@ -21,6 +21,8 @@ void validateForceSettings(const ForceSettings& s) {
           "drag.correction_factor", s.dragCorrectionFactor, "a finite number >= 0");
   require(s.minPorosity > 0.0 && s.minPorosity <= 1.0, "min_porosity", s.minPorosity,
           "a number in (0, 1]");
+  require(std::isfinite(s.lift.coefficient) && s.lift.coefficient >= 0.0, "lift.coefficient",
+          s.lift.coefficient, "a finite number >= 0");
   require(std::isfinite(s.addedMass.coefficient) && s.addedMass.coefficient >= 0.0,
           "added_mass.coefficient", s.addedMass.coefficient, "a finite number >= 0");
   require(s.history.window > 0.0 && std::isfinite(s.history.window), "history.window",

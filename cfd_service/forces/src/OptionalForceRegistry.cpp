@@ -67,7 +67,8 @@ void applyTurbulentDispersion(ForceContext& ctx, ParticleMemory& memory, Particl
 }
 
 void applyLift(ForceContext& ctx, ParticleMemory&, ParticleForce& out) {
-  out.lift = saffmanMeiLiftForce(ctx.particle.diameter, ctx.density, ctx.viscosity, ctx.relVel,
+  out.lift = ctx.settings.lift.coefficient *
+             saffmanMeiLiftForce(ctx.particle.diameter, ctx.density, ctx.viscosity, ctx.relVel,
                                  ctx.fluid.vorticity);
 }
 

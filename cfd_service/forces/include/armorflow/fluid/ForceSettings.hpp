@@ -29,7 +29,8 @@ struct ForceSettings {
   bool buoyancy = true;          // −ρ V g
 
   struct Lift {
-    bool enabled = false;  // Saffman–Mei
+    bool enabled = false;     // Saffman–Mei
+    double coefficient = 1.0;  // -, C_L: the Saffman–Mei force times this (calibration, diagnosis)
   } lift;
   struct AddedMass {
     bool enabled = false;
