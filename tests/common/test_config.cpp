@@ -209,3 +209,27 @@ TEST(Config, ItemNumberListReadsEveryNumberValidationAccepts) {
     EXPECT_STREQ(e.what(), "list item field 'yz' must be a list of numbers");
   }
 }
+
+TEST(Config, KeyWithADotInItsNameIsRefusedNotDropped) {
+  // "fluid.density: 1025" in a file is one YAML key named "fluid.density"; lookups split names
+  // at '.', so before this check the value was accepted and never read (the default was used).
+  EXPECT_EQ(firstIssue(std::string(kGood) + "dem.threads: 4\n"),
+            "case.yaml:11: key 'dem.threads' in the top level has a '.' in its name and would "
+            "never be read: write nested sections, dem: {threads: ...} (dotted names are for "
+            "--set)");
+  EXPECT_EQ(firstIssue("dem:\n  contact: {kn: 2.0e8}\n  contact.kn: 5\n"
+                       "grid:\n  spacing: [0.1, 0.1, 0.1]\nflow:\n  steps: [{velocity: 1, duration: 1}]\n"),
+            "case.yaml:3: key 'contact.kn' in 'dem' has a '.' in its name and would never be read: "
+            "write nested sections, contact: {kn: ...} (dotted names are for --set)");
+  const auto doc = Document::fromString(
+      "grid:\n  spacing: [0.1, 0.1, 0.1]\nflow:\n  steps:\n    - {velocity: 1, duration: 1, a.b.c: 2}\n",
+      "case.yaml");
+  const auto issues = validate(doc, demoSchema());
+  ASSERT_EQ(issues.size(), 1u);
+  EXPECT_EQ(issues[0].key, "flow.steps[0].a.b.c");
+  EXPECT_EQ(issues[0].message,
+            "case.yaml:5: key 'a.b.c' in 'flow.steps[0]' has a '.' in its name and would never "
+            "be read: write nested sections, a: {b: {c: ...}} (dotted names are for --set)");
+  // --set takes dotted names and makes nested sections: no issue.
+  EXPECT_EQ(firstIssue(kGood, {"dem.threads=4"}), "");
+}

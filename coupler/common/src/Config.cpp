@@ -501,10 +501,11 @@ void validateMap(const YAML::Node& node, const Schema& schema, const std::string
   std::function<void(const YAML::Node&, const std::string&)> walk = [&](const YAML::Node& n,
                                                                         const std::string& path) {
     for (auto it = n.begin(); it != n.end(); ++it) {
-      if (!it->first.IsScalar()) {  // e.g. "{[1, 2]: x}" or "? {a: 1}": not a key name
-        // (ostringstream: GCC 12 -Wrestrict false positive on string concatenation)
-        std::string section = prefix + path;
-        if (!section.empty() && section.back() == '.') section.pop_back();
+      // For a key that is not a name: the file and the key's own line, and the section it is in
+      // (ostringstream: GCC 12 -Wrestrict false positive on string concatenation).
+      std::string section = prefix + path;
+      if (!section.empty() && section.back() == '.') section.pop_back();
+      auto keyWhere = [&] {
         std::string where = whereOf(prefix + path);  // "file[:line]", or the --set that made it
         if (it->first.Mark().line >= 0 && where.rfind("--set", 0) != 0) {
           const auto colon = where.rfind(':');
@@ -515,17 +516,36 @@ void validateMap(const YAML::Node& node, const Schema& schema, const std::string
           w << where << ':' << it->first.Mark().line + 1;
           where = w.str();
         }
+        return where;
+      };
+      auto inSection = [&] {
+        return section.empty() ? std::string("the top level") : "'" + section + "'";
+      };
+      if (!it->first.IsScalar()) {  // e.g. "{[1, 2]: x}" or "? {a: 1}": not a key name
+        const std::string where = keyWhere();
         std::ostringstream msg;
-        msg << where << ": a key in ";
-        if (section.empty())
-          msg << "the top level";
-        else
-          msg << '\'' << section << '\'';
-        msg << " is '" << scalarText(it->first) << "': expected a plain key name";
+        msg << where << ": a key in " << inSection() << " is '" << scalarText(it->first)
+            << "': expected a plain key name";
         issues.push_back({where, section, scalarText(it->first), msg.str()});
         continue;
       }
       const std::string k = it->first.Scalar();
+      if (k.find('.') != std::string::npos) {
+        // "fluid.density: 1025" is one key named "fluid.density": the readers split names at
+        // '.' and would never see it, so the value would be dropped without a word.
+        const std::string where = keyWhere();
+        const auto parts = splitKey(k);
+        std::string nested = "...";
+        for (auto part = parts.rbegin(); part != parts.rend(); ++part)
+          nested = *part + ": " + (part == parts.rbegin() ? nested : "{" + nested + "}");
+        std::ostringstream msg;
+        msg << where << ": key '" << k << "' in " << inSection()
+            << " has a '.' in its name and would never be read: write nested sections, "
+            << nested << " (dotted names are for --set)";
+        issues.push_back({where, prefix + (path.empty() ? k : path + "." + k),
+                          scalarText(it->second), msg.str()});
+        continue;
+      }
       const std::string p = path.empty() ? k : path + "." + k;
       if (declared.count(p)) {
         const KeySpec* s = schema.find(p);
