@@ -149,6 +149,72 @@ TEST_F(Synthetic, NoiseIsSeededAndAsStated) {
   EXPECT_GT(*clean.probes[2].meanSpeed, 1.5 * *clean.probes[0].meanSpeed);
 }
 
+TEST_F(Synthetic, ScanRegionSeesTheFloorWhereNoStoneIsAndHeightNoiseIsSeeded) {
+  // The default grid covers the balls, NaN where no scan has a stone; a scan region is the whole
+  // scanned bed: the same values where the default has data, 0 (floor minus floor) elsewhere.
+  ExtractOptions o;
+  o.caseName = "tiny";
+  o.thresholds.clear();
+  o.probes = false;
+  o.gridSpacing = 0.01;
+  const MeasuredData plain = extractSimulated(*dir_ + "/clean-run", o);
+  ASSERT_FALSE(plain.heightDifferences.empty());
+  const auto& p = plain.heightDifferences.back();
+  // Two points more on every side, and the lattice of multiples of the spacing.
+  const double nx = static_cast<double>(p.nx), ny = static_cast<double>(p.ny);
+  const ScanRegion region =
+      scanRegion(p.x0 - 0.015, p.y0 - 0.02, p.x0 + 0.01 * (nx + 1), p.y0 + 0.01 * (ny + 1), 0.01);
+  EXPECT_NEAR(region.x0, p.x0 - 0.02, 1e-12);
+  EXPECT_EQ(region.nx, p.nx + 4);
+  EXPECT_EQ(region.ny, p.ny + 4);
+  o.region = region;
+  const MeasuredData scanned = extractSimulated(*dir_ + "/clean-run", o);
+  ASSERT_EQ(scanned.heightDifferences.size(), plain.heightDifferences.size());
+  const auto& g = scanned.heightDifferences.back();
+  EXPECT_EQ(g.nx, region.nx);
+  std::size_t stones = 0, floor = 0;
+  for (std::size_t j = 0; j < g.ny; ++j)
+    for (std::size_t i = 0; i < g.nx; ++i) {
+      ASSERT_FALSE(std::isnan(g.at(i, j))) << i << ", " << j;
+      const bool inside = i >= 2 && j >= 2 && i - 2 < p.nx && j - 2 < p.ny;
+      const double before = inside ? p.at(i - 2, j - 2) : std::nan("");
+      if (std::isnan(before)) {
+        EXPECT_EQ(g.at(i, j), 0.0);
+        ++floor;
+      } else {
+        EXPECT_NEAR(g.at(i, j), before, 1e-15);
+        ++stones;
+      }
+    }
+  EXPECT_GT(stones, 0u);
+  EXPECT_GT(floor, 0u);
+  // A measured file with such grids asks for that region (the diagnosis then compares every
+  // point however far a candidate's stones move).
+  const ExtractOptions like = optionsLike(scanned, "tiny");
+  ASSERT_TRUE(like.region);
+  EXPECT_NEAR(like.region->x0, region.x0, 1e-15);
+  EXPECT_EQ(like.region->nx, region.nx);
+  EXPECT_EQ(like.region->ny, region.ny);
+  // Laser-scan noise: seeded, only where there are data, its sigma stated.
+  MeasuredData a = plain, b = plain;
+  addHeightNoise(a, 5, 0.002, 1.0);
+  addHeightNoise(b, 5, 0.002, 1.0);
+  double sum2 = 0;
+  std::size_t n = 0;
+  for (std::size_t q = 0; q < p.values.size(); ++q) {
+    const double v = a.heightDifferences.back().values[q];
+    EXPECT_EQ(std::isnan(v), std::isnan(p.values[q]));
+    if (std::isnan(v)) continue;
+    EXPECT_EQ(v, b.heightDifferences.back().values[q]);
+    sum2 += (v - p.values[q]) * (v - p.values[q]);
+    ++n;
+  }
+  ASSERT_GT(n, 30u);
+  const double count = static_cast<double>(n);
+  EXPECT_NEAR(std::sqrt(sum2 / count), 0.002, 0.002 * 4 / std::sqrt(2.0 * count));
+  EXPECT_EQ(a.heightDifferences.back().uncertainty, 0.002);
+}
+
 TEST_F(Synthetic, CalibrationRecoversTheInletVelocityFromNoiseFreeData) {
   const std::string out = *dir_ + "/cal-clean";
   const auto r = t::run({t::bin("armorflow"), "calibrate", kTiny, "--measured", *dir_ + "/clean.h5", "--key",

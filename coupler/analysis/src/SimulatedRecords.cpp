@@ -191,6 +191,19 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+ScanRegion scanRegion(double x0, double y0, double x1, double y1, double dx) {
+  // A bound within 1e-9 spacings of a lattice point is on it (0.4 / 0.01 is 40.000000000000007).
+  const double eps = 1e-9;
+  const double i0 = std::floor(x0 / dx + eps), j0 = std::floor(y0 / dx + eps);
+  const double i1 = std::ceil(x1 / dx - eps), j1 = std::ceil(y1 / dx - eps);
+  ScanRegion r;
+  r.x0 = i0 * dx;
+  r.y0 = j0 * dx;
+  r.nx = static_cast<std::size_t>(i1 - i0 + 1);
+  r.ny = static_cast<std::size_t>(j1 - j0 + 1);
+  return r;
+}
+
 ExtractOptions optionsLike(const MeasuredData& m, const std::string& caseName) {
   ExtractOptions o;
   o.caseName = caseName;
@@ -201,6 +214,23 @@ ExtractOptions optionsLike(const MeasuredData& m, const std::string& caseName) {
     if (std::find(o.thresholds.begin(), o.thresholds.end(), c.threshold) == o.thresholds.end())
       o.thresholds.push_back(c.threshold);
   o.gridSpacing = d.heightDifferences.empty() ? 0.0 : d.heightDifferences.front().spacing;
+  if (!d.heightDifferences.empty()) {
+    const double dx = o.gridSpacing;
+    double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
+    for (const auto& g : d.heightDifferences) {
+      if (g.spacing != dx) continue;  // another lattice cannot be matched (Comparison.cpp)
+      x0 = std::min(x0, g.x0);
+      y0 = std::min(y0, g.y0);
+      x1 = std::max(x1, g.x0 + dx * static_cast<double>(g.nx - 1));
+      y1 = std::max(y1, g.y0 + dx * static_cast<double>(g.ny - 1));
+    }
+    ScanRegion r;
+    r.x0 = x0;
+    r.y0 = y0;
+    r.nx = static_cast<std::size_t>(std::lround((x1 - x0) / dx)) + 1;
+    r.ny = static_cast<std::size_t>(std::lround((y1 - y0) / dx)) + 1;
+    o.region = r;
+  }
   for (const auto& p : d.particles) o.particles.push_back(p.particle);
   return o;
 }
@@ -297,17 +327,26 @@ MeasuredData extractSimulated(const std::string& runDirOrFile, const ExtractOpti
   std::vector<std::vector<double>> maps;
   double floor = std::nan("");
   if (opt.gridSpacing > 0) {
-    try {
-      grid = scanGrid(scans, opt.gridSpacing);
-    } catch (const Error& e) {
-      rr.refuse(e.what());
+    if (opt.region) {
+      if (opt.region->nx == 0 || opt.region->ny == 0) rr.refuse("the scan region has no points");
+      grid.x0 = opt.region->x0;
+      grid.y0 = opt.region->y0;
+      grid.dx = opt.gridSpacing;
+      grid.nx = opt.region->nx;
+      grid.ny = opt.region->ny;
+    } else {
+      try {
+        grid = scanGrid(scans, opt.gridSpacing);
+      } catch (const Error& e) {
+        rr.refuse(e.what());
+      }
     }
     if (static_cast<double>(grid.nx) * static_cast<double>(grid.ny) > 2e8)
       rr.refuse("a scan grid of spacing " + std::to_string(opt.gridSpacing) + " m would have more than 2e8 points");
     for (const auto& s : scans) maps.push_back(heightMap(s, grid));
     if (opt.floor) {
       floor = *opt.floor;
-    } else if (!opt.floorNaN) {
+    } else if (!opt.floorNaN || opt.region) {
       floor = std::numeric_limits<double>::infinity();
       for (const auto& s : scans)
         for (std::size_t b = 0; b < s.ballRadius.size(); ++b)
@@ -339,7 +378,7 @@ MeasuredData extractSimulated(const std::string& runDirOrFile, const ExtractOpti
           out.probes.push_back(std::move(r));
         }
     }
-    if (!opt.thresholds.empty()) {
+    if (!opt.thresholds.empty() && !cur.ids.empty()) {  // no stones: nothing to count
       // Stones matched by id (np.intersect1d): displacement of the body centre.
       std::map<unsigned long long, std::size_t> before;
       for (std::size_t i = 0; i < prev.ids.size(); ++i)
@@ -381,9 +420,9 @@ MeasuredData extractSimulated(const std::string& runDirOrFile, const ExtractOpti
       g.values.resize(grid.nx * grid.ny);
       for (std::size_t q = 0; q < g.values.size(); ++q) {
         double a = maps[k][q], b = maps[k - 1][q];
-        if (!std::isnan(floor)) {
-          if (std::isnan(a) && !std::isnan(b)) a = floor;
-          if (std::isnan(b) && !std::isnan(a)) b = floor;
+        if (!std::isnan(floor) && (opt.region || !std::isnan(a) || !std::isnan(b))) {
+          if (std::isnan(a)) a = floor;  // the scan sees the floor where it has no stone
+          if (std::isnan(b)) b = floor;
         }
         g.values[q] = a - b;
       }

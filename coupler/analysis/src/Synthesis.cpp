@@ -51,6 +51,17 @@ void addParticleNoise(MeasuredData& d, std::uint64_t seed, double positionSigma,
   }
 }
 
+void addHeightNoise(MeasuredData& d, std::uint64_t seed, double heightSigma, double scale) {
+  if (!(heightSigma > 0)) return;
+  std::mt19937_64 rng(seed + 2);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (auto& g : d.heightDifferences) {
+    for (auto& v : g.values)
+      if (!std::isnan(v)) v += scale * heightSigma * normal(rng);
+    g.uncertainty = heightSigma;
+  }
+}
+
 namespace {
 
 // Applies an instrument candidate to the probe means of simulated records.
@@ -66,8 +77,9 @@ void applyInstrument(MeasuredData& d, const Candidate& c, double b) {
 
 MeasuredData synthesize(const config::Document& base, const SynthOptions& o, ModelRunner& runner) {
   if (!(o.noiseScale >= 0)) throw Error(ExitCode::Usage, "synth: --noise-scale must be >= 0");
-  if (!(o.positionNoise >= 0) || !(o.velocityNoise >= 0))
-    throw Error(ExitCode::Usage, "synth: --position-noise and --velocity-noise must be >= 0");
+  if (!(o.positionNoise >= 0) || !(o.velocityNoise >= 0) || !(o.heightNoise >= 0))
+    throw Error(ExitCode::Usage,
+                "synth: --position-noise, --velocity-noise and --height-noise must be >= 0");
   // The effect: a catalogue candidate (no '.' in its name) or a number key.
   const std::vector<Candidate> catalogue = candidatesFor(base);
   const Candidate* candidate = findCandidate(catalogue, o.effectKey);
@@ -113,6 +125,7 @@ MeasuredData synthesize(const config::Document& base, const SynthOptions& o, Mod
   if (candidate && candidate->kind == ExtensionKind::Instrument) applyInstrument(d, *candidate, *o.magnitude);
   addProbeNoise(d, o.seed, o.noiseScale);
   addParticleNoise(d, o.seed, o.positionNoise, o.velocityNoise, o.noiseScale);
+  addHeightNoise(d, o.seed, o.heightNoise, o.noiseScale);
   d.source = "synthetic: armorflow synth " + base.file() + " --effect " + o.effectKey +
              (o.magnitude ? " --magnitude " + magnitudeText : std::string()) + " (run " + o.runDir + ")";
   d.notes.erase("definitions");
@@ -124,7 +137,8 @@ MeasuredData synthesize(const config::Document& base, const SynthOptions& o, Mod
       "probe means (speed and each component) + noise_scale * N(0, sigma^2), sigma = "
       "sqrt((0.01 |v|)^2 + (0.025 m/s)^2) (ADV: 1 %, +-2.5 cm/s), |v| the record's mean speed; "
       "std::mt19937_64(noise_seed) with std::normal_distribution; fluctuations, counts, grids and "
-      "particle series without noise unless particle_noise_model says otherwise";
+      "particle series without noise unless particle_noise_model or height_noise_model says "
+      "otherwise";
   if (o.positionNoise > 0 || o.velocityNoise > 0) {
     std::ostringstream m;
     m << "particle positions + noise_scale * N(0, (" << exactText(o.positionNoise)
@@ -132,6 +146,13 @@ MeasuredData synthesize(const config::Document& base, const SynthOptions& o, Mod
       << " m/s)^2) per component (0: none), the sigmas stated as the series' uncertainties; "
          "std::mt19937_64(noise_seed + 1) with std::normal_distribution";
     d.notes["particle_noise_model"] = m.str();
+  }
+  if (o.heightNoise > 0) {
+    std::ostringstream m;
+    m << "height differences + noise_scale * N(0, (" << exactText(o.heightNoise)
+      << " m)^2) at every point with data, the sigma stated as the grids' uncertainty; "
+         "std::mt19937_64(noise_seed + 2) with std::normal_distribution";
+    d.notes["height_noise_model"] = m.str();
   }
   return d;
 }

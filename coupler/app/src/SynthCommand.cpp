@@ -12,6 +12,7 @@
 #include "armorflow/analysis/ParameterSpace.hpp"
 #include "armorflow/analysis/Synthesis.hpp"
 #include "armorflow/common/Config.hpp"
+#include "armorflow/common/Error.hpp"
 
 namespace armorflow::app {
 namespace {
@@ -20,7 +21,8 @@ using namespace armorflow::analysis;
 struct SynthArgs {
   std::string config, effect, out, runDir, caseName;
   std::optional<double> magnitude;
-  double noiseScale = 1.0, grid = 0.005, positionNoise = 0, velocityNoise = 0;
+  double noiseScale = 1.0, grid = 0.005, positionNoise = 0, velocityNoise = 0, heightNoise = 0;
+  std::vector<double> scanRegion;  // x0, y0, x1, y1 (m)
   std::uint64_t seed = 1;
   std::vector<double> thresholds{0.25, 0.5, 1.0};
   std::vector<std::string> sets;
@@ -51,6 +53,13 @@ Subcommand addSynthCommand(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--velocity-noise", a->velocityNoise, "sigma in m/s of the noise on particle velocities (0: none)")
       ->capture_default_str();
+  c->add_option("--height-noise", a->heightNoise, "sigma in m of the noise on height differences (0: none)")
+      ->capture_default_str();
+  c->add_option("--scan-region", a->scanRegion,
+                "X0,Y0,X1,Y1 in m: the scanned area of the bed; every point of the --grid lattice in it has "
+                "data (no stone = the floor) instead of only the points under stones")
+      ->delimiter(',')
+      ->expected(4);
   c->add_option("--set", a->sets, "override a key of CONFIG (repeatable)");
 
   auto run = [a]() -> int {
@@ -62,12 +71,19 @@ Subcommand addSynthCommand(CLI::App& app) {
     o.noiseScale = a->noiseScale;
     o.positionNoise = a->positionNoise;
     o.velocityNoise = a->velocityNoise;
+    o.heightNoise = a->heightNoise;
     std::filesystem::path out(a->out);
     o.runDir = a->runDir.empty() ? (out.parent_path() / (out.stem().string() + "-run")).string() : a->runDir;
     o.caseName = a->caseName;
     o.extract.gridSpacing = a->grid;
     o.extract.thresholds = a->thresholds;
     o.extract.allParticles = a->particles;
+    if (!a->scanRegion.empty()) {
+      const auto& r = a->scanRegion;
+      if (!(a->grid > 0) || !(r[2] > r[0]) || !(r[3] > r[1]))
+        throw Error(ExitCode::Usage, "synth: --scan-region X0,Y0,X1,Y1 needs X1 > X0, Y1 > Y0 and --grid > 0");
+      o.extract.region = scanRegion(r[0], r[1], r[2], r[3], a->grid);
+    }
     ProcessRunner runner(selfExecutable());
     const MeasuredData d = synthesize(base, o, runner);
     writeMeasured(d, a->out);
