@@ -8,8 +8,9 @@ armorflow_add_test(NAME test_analysis_calibration SOURCES test_calibration.cpp L
 add_dependencies(test_analysis_calibration armorflow dem_service cfd_service)
 
 # The diagnosis: its numerics, catalogue and run cache without runs (unit), and on real runs of
-# the tiny cases tests/analysis/configs/{settle,channel}.yaml (integration; about 2 s per run,
-# runs shared between the cases through a cache in the build tree).
+# the tiny cases tests/analysis/configs/{settle,shear,channel,profile,displace}.yaml
+# (integration; 2-5 s per run, runs shared between the cases through a cache in the build tree,
+# so a config's screening is paid by its first case).
 armorflow_add_test(NAME test_analysis_diagnosis_fit SOURCES test_diagnosis_fit.cpp
                    LIBS armorflow::analysis armorflow::coupling LABELS unit TIMEOUT 60)
 armorflow_add_test(NAME test_analysis_diagnose SOURCES test_diagnose.cpp LIBS armorflow::analysis

@@ -1,39 +1,49 @@
-// `armorflow diagnose` on synthetic data of the two tiny cases (docs/diagnosis.md):
-//   settle.yaml   one sphere settling in a closed box of viscous liquid, its tracked position
-//                 and velocity every 0.01 s (PTV-like noise: 0.2 mm, 2 mm/s)
-//   channel.yaml  four spheres on the floor of a short channel, three flow steps, ten ADV probes
-//                 (the flume's noise) and the spheres' tracks (1 mm, 5 mm/s)
-// For each catalogue effect a case is sensitive to, data are made with `synth` at a seeded
-// random magnitude that the diagnosis is not told; the diagnosis starts from the baseline and
-// must name the cause, recover the magnitude within 3 of its stated uncertainties (and that
-// uncertainty must be small), and gain on held-out records. Noise-only data must give "no
-// significant deficiency"; effects outside the catalogue (gravity with a horizontal part, a
-// faster inlet in one step) must not be reported as a confident cause.
+// `armorflow diagnose` on synthetic data of five tiny cases (tests/analysis/configs/,
+// docs/diagnosis.md "Tests and measured figures"):
+//   settle.yaml    one sphere settling in a closed box of viscous liquid, its tracked position
+//                  and velocity every 2.5 ms (PTV-like noise: 0.2 mm, 2 mm/s)
+//   shear.yaml     the same sphere settling next to a wall that starts moving (a shear layer)
+//   channel.yaml   four spheres on the floor of a short channel, three flow steps, ten ADV probes
+//                  (the flume's noise) and the spheres' tracks (1 mm, 5 mm/s)
+//   profile.yaml   an open channel without stones resolved over height, 28 ADV probes (four
+//                  profiles) at two inlet speeds
+//   displace.yaml  four spheres rolling on a channel floor, measured as a flume campaign is:
+//                  displaced counts and laser scans (height differences, 1 cm, 2 mm noise)
+// For every catalogue effect, data are made with `synth` at a seeded random magnitude (or, for a
+// choice, a seeded random choice) that the diagnosis is not told; the diagnosis starts from the
+// baseline and must name the cause, recover the magnitude within 3 of its stated uncertainties
+// (and that uncertainty must be small), and gain on held-out records. Noise-only data must give
+// "no significant deficiency"; effects outside the catalogue (gravity with a horizontal part, a
+// faster inlet in one step) must not be reported as a confident cause; data that cannot tell two
+// causes apart (a settling sphere timed at terminal speed only) must say "ambiguous".
 //
-// What the cases cannot show (asserted, not faked): rolling resistance and lift cannot act on
-// the settling sphere (no contact, no shear: "insensitive"), the wall law and turbulent
-// dispersion need a turbulence closure (settle.yaml is laminar: "not applicable"); in the channel
-// a drag factor, a density and added mass of the four spheres look alike (not tested there; the
-// settling sphere separates density from drag when density is the cause, but a drag factor
-// may come out "ambiguous" with density, which the test accepts and checks).
+// Which case shows which effect (docs/diagnosis.md has the table): added mass, history, wall
+// correction, density, drag factor and drag law on the settling sphere; lift in the shear layer;
+// rolling resistance, turbulent dispersion and the instrument biases in the channel; the
+// turbulence closure and bed roughness on the profiles; density and rolling resistance again on
+// the displacement records. What a case cannot show is asserted, not faked (no contact and no
+// shear on the settling sphere, no stones in the profile channel).
 //
-// Runs are cached between the cases in build/tests/analysis/diagnose-cache (keyed by config and
-// build), so each config's baseline and screening runs are made once.
+// Runs are cached between the cases in build/tests/analysis/diagnose-cache/<config> (keyed by
+// config and build), so each config's baseline and screening runs are made once.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <iostream>
 #include <random>
 #include <regex>
 #include <set>
+#include <stdexcept>
 
 #include "../integration/Process.hpp"
 #include "armorflow/analysis/Diagnosis.hpp"
 #include "armorflow/analysis/MeasuredFile.hpp"
 #include "armorflow/analysis/ParameterSpace.hpp"
 #include "armorflow/analysis/RunCache.hpp"
+#include "armorflow/analysis/SimulatedRecords.hpp"
 #include "armorflow/analysis/Synthesis.hpp"
 #include "armorflow/common/Error.hpp"
 
@@ -48,10 +58,16 @@ namespace {
 
 struct Case {
   std::string config;
-  double positionNoise, velocityNoise;  // m, m/s of the particle tracks
+  double positionNoise = 0, velocityNoise = 0;  // m, m/s of the particle tracks (0: no tracks)
+  double scanSpacing = 0, heightNoise = 0;      // m, of the laser scans (0: no scans)
+  std::optional<ScanRegion> region;             // the scanned bed
 };
-const Case kSettle{t::src("tests/analysis/configs/settle.yaml"), 2e-4, 2e-3};
-const Case kChannel{t::src("tests/analysis/configs/channel.yaml"), 1e-3, 5e-3};
+const Case kSettle{t::src("tests/analysis/configs/settle.yaml"), 2e-4, 2e-3, 0, 0, std::nullopt};
+const Case kShear{t::src("tests/analysis/configs/shear.yaml"), 2e-4, 2e-3, 0, 0, std::nullopt};
+const Case kChannel{t::src("tests/analysis/configs/channel.yaml"), 1e-3, 5e-3, 0, 0, std::nullopt};
+const Case kProfile{t::src("tests/analysis/configs/profile.yaml"), 0, 0, 0, 0, std::nullopt};
+const Case kDisplace{t::src("tests/analysis/configs/displace.yaml"), 0, 0, 0.01, 0.002,
+                     scanRegion(0.0, 0.0, 0.4, 0.2, 0.01)};
 
 std::string cacheDir(const Case& c) {
   return std::string(ARMORFLOW_BINARY_DIR) + "/tests/analysis/diagnose-cache/" +
@@ -77,6 +93,12 @@ struct Outcome {
       if (c.candidate.name == name) return c.state;
     return "(no such candidate)";
   }
+  // The candidate called `name` (throws, failing the test, when there is none).
+  const CandidateResult& get(const std::string& name) const {
+    for (const auto& c : r.candidates)
+      if (c.candidate.name == name) return c;
+    throw std::runtime_error("no candidate '" + name + "' in the diagnosis");
+  }
   std::string summary() const {
     std::ostringstream s;
     s << r.status << ": " << r.verdict << "\n";
@@ -91,10 +113,12 @@ struct Outcome {
 };
 
 // Synthetic data with `effect` (a catalogue candidate or a config key) at `magnitude`, on top of
-// `sets`, then the diagnosis of the unchanged config against them.
+// `sets`, then (after `edit`, e.g. what an experiment would not have measured) the diagnosis of
+// the unchanged config against them.
 Outcome diagnoseSynthetic(const Case& c, const std::string& tag, const std::string& effect,
                           std::optional<double> magnitude, std::uint64_t seed,
-                          const std::vector<std::string>& sets = {}) {
+                          const std::vector<std::string>& sets = {},
+                          const std::function<void(MeasuredData&)>& edit = {}) {
   Outcome out;
   out.dir = t::tempDir("diagnose-" + tag);
   ProcessRunner runner(t::bin("armorflow"));
@@ -105,10 +129,13 @@ Outcome diagnoseSynthetic(const Case& c, const std::string& tag, const std::stri
   so.seed = seed;
   so.positionNoise = c.positionNoise;
   so.velocityNoise = c.velocityNoise;
+  so.heightNoise = c.heightNoise;
   so.runDir = out.dir + "/synth-run";
-  so.extract.gridSpacing = 0;
-  so.extract.allParticles = true;
-  const MeasuredData data = synthesize(config::Document::load(c.config, sets), so, runner);
+  so.extract.gridSpacing = c.scanSpacing;
+  so.extract.region = c.region;
+  so.extract.allParticles = c.positionNoise > 0;
+  MeasuredData data = synthesize(config::Document::load(c.config, sets), so, runner);
+  if (edit) edit(data);
   writeMeasured(data, out.dir + "/measured.h5");
   out.o.outDir = out.dir + "/diagnosis";
   out.o.cacheDir = cacheDir(c);
@@ -188,7 +215,7 @@ class Diagnose : public ::testing::Test {
   static void SetUpTestSuite() {
     // Runs of earlier builds are of no use.
     ProcessRunner runner(t::bin("armorflow"));
-    for (const Case* c : {&kSettle, &kChannel})
+    for (const Case* c : {&kSettle, &kShear, &kChannel, &kProfile, &kDisplace})
       RunCache(runner, cacheDir(*c), buildIdentity(t::bin("armorflow"))).prune();
   }
 };
@@ -204,7 +231,10 @@ TEST_F(Diagnose, SettleNoiseOnlyHasNoSignificantDeficiency) {
   EXPECT_GE(d.r.pBase, 0.01);
   // What cannot act on a sphere falling alone in still liquid is found out, not fitted.
   EXPECT_EQ(d.stateOf("rolling_resistance"), "insensitive");  // no contact
-  EXPECT_EQ(d.stateOf("lift"), "insensitive");                // no shear at the sphere
+  // No shear at the sphere but that of its own wake on 2 cm cells: even C_L = 4 moves no record
+  // by half a sigma, and lift is not fitted.
+  EXPECT_LT(d.get("lift").sensitivity, 0.5);
+  EXPECT_EQ(d.stateOf("lift"), "screened");
   EXPECT_EQ(d.stateOf("roughness.zmin"), "not applicable");   // laminar: no wall law
   EXPECT_EQ(d.stateOf("turbulent_dispersion"), "not applicable");
   EXPECT_EQ(d.stateOf("instrument_gain"), "not applicable");  // no probe records
@@ -228,21 +258,66 @@ TEST_F(Diagnose, SettleWallCorrection) {
 }
 
 TEST_F(Diagnose, SettleStoneDensity) {
-  // kg/m^3 (the flume's stones: 2300-2650). Terminal speed alone cannot tell a lighter sphere
-  // from more drag; the acceleration phase can when the density is 10 % off or more, not always.
+  // kg/m^3 (the flume's stones: 2300-2650). The terminal speed depends on (rho_s - rho_f) / drag
+  // only; the acceleration, sampled every 2.5 ms (12 samples per relaxation time), shows the
+  // inertia rho_s on its own and tells a lighter sphere from more drag.
   const double rho = drawn(2, 2250, 2400);
   const Outcome d = diagnoseSynthetic(kSettle, "settle-rho", "stone_density", rho, 105);
-  expectCause(d, "stone_density", rho, 30.0, "drag_factor");
+  expectCause(d, "stone_density", rho, 10.0);
 }
 
-TEST_F(Diagnose, SettleDragFactorIsFoundOrTiedWithDensity) {
-  // A settling sphere's terminal speed depends on (rho_s - rho_f) / drag: only the acceleration
-  // phase tells a drag factor from a density, and for a drag factor of 0.8-0.9 it often does
-  // not. "ambiguous" with stone_density is then the honest answer; the drag factor must be among
-  // the tied ones at the right value.
+TEST_F(Diagnose, SettleDragFactor) {
+  // The same pair the other way round: more drag with the same inertia.
   const double f = drawn(3, 0.8, 0.9);
   const Outcome d = diagnoseSynthetic(kSettle, "settle-drag", "drag_factor", f, 106);
-  expectCause(d, "drag_factor", f, 0.02, "stone_density");
+  expectCause(d, "drag_factor", f, 0.01);
+}
+
+TEST_F(Diagnose, SettleDragLaw) {
+  // A choice: one of the laws that differ from the configured Di Felice (1994) at the sphere's
+  // Re = 0-3 and porosity 0.93-0.97, drawn from a seed. (Wen-Yu, Gidaspow and Huilin-Gidaspow
+  // are one law above porosity 0.8: with one of them hidden the answer is "ambiguous" between
+  // them, docs/diagnosis.md.)
+  const std::vector<std::string> laws{"stokes", "schiller_naumann", "ergun"};
+  const auto law = laws[static_cast<std::size_t>(drawn(11, 0, 3)) % laws.size()];
+  const Outcome d = diagnoseSynthetic(kSettle, "settle-law", "drag_law=" + law, std::nullopt, 108);
+  expectCause(d, "drag_law=" + law, std::nullopt, 0);
+  EXPECT_EQ(d.best().candidate.cause, "coupling.forces.drag.law");
+  // The fitted alternatives that change the drag by a constant do not explain it as well.
+  for (const char* other : {"drag_factor", "stone_density"})
+    EXPECT_GT(d.get(other).heldOutChi2, d.best().heldOutChi2 + d.o.ambiguity)
+        << other << "\n" << d.summary();
+}
+
+TEST_F(Diagnose, SettleTimedAtTerminalSpeedCannotTellDensityFromDrag) {
+  // What a classic settling experiment measures: the speed at four marks after the sphere has
+  // reached its terminal speed (t = 0.15 ... 0.3 s), no positions. The terminal speed is set by
+  // (rho_s - rho_f) / drag alone, so a lighter sphere and more drag explain these data equally
+  // well: "ambiguous" is the right answer (the same data with the acceleration give "cause",
+  // SettleStoneDensity), and the density among the tied candidates is still the right one.
+  const double rho = drawn(12, 2250, 2400);
+  auto terminalOnly = [](MeasuredData& m) {
+    for (auto& s : m.particles) {
+      ParticleSeries kept = s;
+      kept.time.clear();
+      kept.position.clear();
+      kept.velocity.clear();
+      for (std::size_t i = 0; i < s.time.size(); ++i)
+        for (double mark : {0.15, 0.2, 0.25, 0.3})
+          if (std::fabs(s.time[i] - mark) < 1e-6) {
+            kept.time.push_back(s.time[i]);
+            kept.position.push_back(s.position[i]);
+            kept.velocity.push_back(s.velocity[i]);
+          }
+      kept.positionUncertainty.reset();  // positions not measured: not fitted
+      s = kept;
+    }
+  };
+  const Outcome d = diagnoseSynthetic(kSettle, "settle-terminal", "stone_density", rho, 109, {},
+                                      terminalOnly);
+  EXPECT_EQ(d.r.set.size(), 4u * 3u + 3u);  // four speeds (3 components), three counts
+  ASSERT_EQ(d.r.status, "ambiguous") << d.summary();
+  expectCause(d, "stone_density", rho, 40.0, "drag_factor");
 }
 
 TEST_F(Diagnose, SettleHorizontalGravityIsNotACatalogueCause) {
@@ -305,7 +380,10 @@ TEST_F(Diagnose, ChannelTurbulentDispersion) {
 
 TEST_F(Diagnose, ChannelBedRoughness) {
   // m, 1-2 sphere diameters. The rough bed slows the flow at the spheres, which moves them as
-  // added mass or other drag would: the channel cannot always tell (the probes hardly see it).
+  // added mass or other drag would, and the ten probes on 5 cm cells hardly see it (26 probes
+  // over the height of this channel change by chi2 = 12 in all for ks = 0.05 m, measured): the
+  // channel cannot always tell, "ambiguous" with added mass is accepted here. The profile case
+  // resolves the flow over height and names it (ProfileBedRoughness).
   const double ks = drawn(9, 0.04, 0.07);
   const Outcome d = diagnoseSynthetic(kChannel, "channel-rough", "roughness.zmin", ks, 206);
   expectCause(d, "roughness.zmin", ks, 0.02, "added_mass");
@@ -321,6 +399,88 @@ TEST_F(Diagnose, ChannelFasterInletInOneStepIsNotACatalogueCause) {
   std::string pattern;
   for (const auto& l : d.r.basePattern.lines) pattern += l + "\n";
   EXPECT_HAS(pattern, "by flow step (mean residual / sigma): step 1 ");
+}
+
+// ---------------------------------------------------------------- the shear layer
+
+TEST_F(Diagnose, ShearNoiseOnlyHasNoSignificantDeficiency) {
+  const Outcome d =
+      diagnoseSynthetic(kShear, "shear-null", "coupling.forces.drag.correction_factor", 1.0, 401);
+  expectNoDeficiency(d);
+}
+
+TEST_F(Diagnose, ShearLift) {
+  // C_L around the law's 1: the lift moves the sphere across the fall (x), which no other
+  // candidate does.
+  const double cl = drawn(13, 0.5, 2.0);
+  const Outcome d = diagnoseSynthetic(kShear, "shear-lift", "lift", cl, 402);
+  expectCause(d, "lift", cl, 0.1);
+  EXPECT_EQ(d.best().candidate.cause, "coupling.forces.lift.coefficient");
+}
+
+// ---------------------------------------------------------------- the profiles
+
+TEST_F(Diagnose, ProfileNoiseOnlyHasNoSignificantDeficiency) {
+  // No stones: what acts on stones cannot act here, and says so.
+  const Outcome d = diagnoseSynthetic(kProfile, "profile-null", "instrument_gain", 0.0, 301);
+  expectNoDeficiency(d);
+  EXPECT_EQ(d.r.set.size(), 2u * 28u);  // 28 probes, two flow steps
+  for (const char* name : {"drag_factor", "lift", "added_mass", "stone_density", "history"}) {
+    EXPECT_EQ(d.stateOf(name), "not applicable") << name;
+    EXPECT_HAS(d.get(name).note, "acts on stones and the config has none");
+  }
+}
+
+TEST_F(Diagnose, ProfileTurbulenceClosure) {
+  // A choice: the data come from the k-epsilon closure, the model uses mixing length. The other
+  // alternative (laminar) and the causes that also act on every probe (bed roughness, an
+  // instrument gain or offset) must not explain the profiles as well.
+  const Outcome d =
+      diagnoseSynthetic(kProfile, "profile-keps", "turbulence=k-epsilon", std::nullopt, 302);
+  expectCause(d, "turbulence=k-epsilon", std::nullopt, 0);
+  EXPECT_EQ(d.best().candidate.cause, "cfd.turbulence.model");
+  EXPECT_FALSE(d.get("turbulence=laminar").significant) << d.summary();
+}
+
+TEST_F(Diagnose, ProfileBedRoughness) {
+  // m, 0.2-0.6 of the first cell (1 cm): slower near the bed, faster above at both speeds, which
+  // neither a closure nor an instrument error gives. (In the tiny channel the four coarse probes
+  // see a bed roughness hardly at all and the spheres cannot tell it from their own density:
+  // ChannelBedRoughness.)
+  const double ks = drawn(14, 0.002, 0.006);
+  const Outcome d = diagnoseSynthetic(kProfile, "profile-rough", "roughness.zmin", ks, 303);
+  expectCause(d, "roughness.zmin", ks, 0.001);
+}
+
+// ---------------------------------------------------------------- the displacement records
+
+TEST_F(Diagnose, DisplaceNoiseOnlyHasNoSignificantDeficiency) {
+  const Outcome d = diagnoseSynthetic(kDisplace, "displace-null", "stone_density", 2650.0, 501);
+  expectNoDeficiency(d);
+  // Counts (3 thresholds x 3 steps) and three whole-bed scans of 41 x 21 points.
+  EXPECT_EQ(d.r.set.size(), 9u + 3u * 41u * 21u);
+}
+
+TEST_F(Diagnose, DisplaceStoneDensity) {
+  // kg/m^3: lighter stones roll further. What the scans after each step show is mainly the ratio
+  // of drag to submerged weight, as for the terminal speed of a settling sphere: a sphere rolling
+  // without resistance under drag f D and inertia ~rho_s moves exactly as one with f/k and
+  // rho_s/k. The rolling resistance mu_roll R F_n (F_n ~ rho_s - rho_f, not ~f) breaks that
+  // only weakly, and the records that tell the two apart are a few grid points at the stones'
+  // edges: a drag factor can come out "ambiguous" with the density (Vuong's test on few
+  // informative records among 2600), which is accepted; the density must have the right value.
+  // (Tracks, as in the channel, or the settling transient show the inertia itself.)
+  const double rho = drawn(15, 2300, 2500);
+  const Outcome d = diagnoseSynthetic(kDisplace, "displace-rho", "stone_density", rho, 502);
+  expectCause(d, "stone_density", rho, 10.0, "drag_factor");
+}
+
+TEST_F(Diagnose, DisplaceRollingResistance) {
+  // mu_roll above the configured 0.05: the spheres hardly move in the first step and roll less
+  // in the others.
+  const double mu = drawn(16, 0.06, 0.09);
+  const Outcome d = diagnoseSynthetic(kDisplace, "displace-roll", "rolling_resistance", mu, 503);
+  expectCause(d, "rolling_resistance", mu, 0.005);
 }
 
 // ---------------------------------------------------------------- the commands

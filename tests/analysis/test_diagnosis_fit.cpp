@@ -196,6 +196,16 @@ TEST(ModelExtensions, CatalogueForTheSettlingCase) {
   EXPECT_EQ(findCandidate(all, "roughness.zmin")->degreesOfFreedom(), 2);  // smooth is not ks -> 0
   const Candidate* am = findCandidate(all, "added_mass");
   EXPECT_DOUBLE_EQ(*am->parameter->neutral, 0.0);
+  // Lift: the Saffman-Mei law times C_L, enabled with C_L = 0 is the baseline.
+  const Candidate* lift = findCandidate(all, "lift");
+  ASSERT_TRUE(lift->parameter);
+  EXPECT_EQ(lift->cause, "coupling.forces.lift.coefficient");
+  EXPECT_DOUBLE_EQ(*lift->parameter->neutral, 0.0);
+  EXPECT_DOUBLE_EQ(lift->parameter->upper, 4.0);
+  EXPECT_EQ(lift->degreesOfFreedom(), 1);
+  const auto l = lift->apply(base, 1.5);
+  EXPECT_TRUE(l.at("coupling.forces.lift.enabled").as<bool>());
+  EXPECT_DOUBLE_EQ(l.at("coupling.forces.lift.coefficient").as<double>(), 1.5);
   // Every applicable candidate gives a valid config at its start and at both bounds.
   for (const auto& c : all) {
     if (!c.notApplicable.empty() || c.kind == ExtensionKind::Instrument) continue;
@@ -237,6 +247,29 @@ TEST(ModelExtensions, CatalogueForTheChannelWithATurbulenceClosure) {
   EXPECT_DOUBLE_EQ(bed->parameter->lower, 0.05 / 100);
   EXPECT_DOUBLE_EQ(bed->parameter->upper, 0.1);
   EXPECT_TRUE(findCandidate(all, "turbulent_dispersion")->notApplicable.empty());
+}
+
+TEST(ModelExtensions, CatalogueWithoutStones) {
+  // profile.yaml: a channel with probes and no particles. Everything that acts on stones says
+  // why it cannot act (and costs no screening run); the flow candidates remain.
+  const auto base = config::Document::load(t::src("tests/analysis/configs/profile.yaml"));
+  const auto all = candidatesFor(base);
+  std::vector<std::string> applicable;
+  for (const auto& c : all) {
+    if (c.notApplicable.empty()) {
+      applicable.push_back(c.name);
+    } else {
+      EXPECT_EQ(c.notApplicable, "acts on stones and the config has none (dem.particles is empty)")
+          << c.name;
+    }
+  }
+  EXPECT_EQ(applicable, (std::vector<std::string>{"turbulence=laminar", "turbulence=k-epsilon",
+                                                  "roughness.zmin", "instrument_gain",
+                                                  "instrument_offset"}));
+  for (const char* name : {"drag_factor", "drag_law=stokes", "lift", "added_mass", "history",
+                           "wall_correction", "rolling_resistance", "turbulent_dispersion",
+                           "stone_density"})
+    EXPECT_FALSE(findCandidate(all, name)->notApplicable.empty()) << name;
 }
 
 namespace {

@@ -464,8 +464,21 @@ void Diagnoser::fit(CandidateResult& cr, std::vector<double>& xs,
       next = std::clamp(edge + step, p.lower, p.upper);
     }
     double nearest = range;
-    for (double x : xs) nearest = std::min(nearest, std::fabs(x - next));
-    if (nearest < tol) break;  // converged: the minimum is where a run already is
+    double nearestX = next;
+    for (double x : xs)
+      if (std::fabs(x - next) < nearest) {
+        nearest = std::fabs(x - next);
+        nearestX = x;
+      }
+    if (nearest < tol) {
+      // Converged when the minimum is where a run already is and runs bracket it. A minimum at
+      // the last run of the span is a guess of the surrogate from one side (between two runs it
+      // is linear in each record): one run just beyond that edge decides it.
+      const bool atEdge = (nearestX == lo && lo > p.lower + tol) || (nearestX == hi && hi < p.upper - tol);
+      if (!atEdge) break;
+      const double step = std::max(5 * tol, std::isfinite(sig) ? 3 * sig : 0.0);
+      next = std::clamp(nearestX == lo ? lo - step : hi + step, p.lower, p.upper);
+    }
     const Evaluation e =
         evaluate(cr.candidate.apply(base_, next), cr.candidate.name + " = " + exactText(next));
     ++cr.runs;

@@ -64,6 +64,15 @@ std::vector<double> numbers(const YAML::Node& n) {
   return v;
 }
 
+// Why candidates that act on stones cannot act: "" when the config has stones. Only the
+// 'particles' scenario can hold none (lattice beds and revetments always build some).
+std::string withoutStones(const config::Document& base, const config::Schema& schema) {
+  if (textOf(base, schema, "dem.scenario") != "particles") return "";
+  const YAML::Node ps = base.at("dem.particles");
+  if (ps && ps.IsSequence() && ps.size() > 0) return "";
+  return "acts on stones and the config has none (dem.particles is empty)";
+}
+
 // A fixed-parameter switch: set `settings`, no parameter.
 Candidate switchCandidate(std::string name, std::string family, std::string summary,
                           std::vector<std::pair<std::string, YAML::Node>> settings) {
@@ -103,6 +112,7 @@ std::vector<Candidate> dragFactor(const config::Document& base) {
   p.start = 1.25 * f;
   c.parameter = p;
   if (!(f > 0)) c.notApplicable = "the configured drag correction factor is 0 (no drag to scale)";
+  if (const std::string why = withoutStones(base, schemaOf(base)); !why.empty()) c.notApplicable = why;
   c.apply = [key](const config::Document& b, double v) { return withValues(b, {key}, {v}); };
   return {c};
 }
@@ -114,12 +124,14 @@ std::vector<Candidate> dragLaws(const config::Document& base) {
   std::vector<Candidate> out;
   const config::KeySpec* spec = schema.find(key);
   if (!spec) return out;
+  const std::string why = withoutStones(base, schema);
   for (const auto& law : spec->choices) {
     if (law == now) continue;
     out.push_back(
         switchCandidate("drag_law=" + law, "drag_law",
                         "the " + law + " drag correlation instead of " + now + " (docs/forces.md)",
                         {{key, scalar(law)}}));
+    out.back().notApplicable = why;
   }
   return out;
 }
@@ -192,11 +204,37 @@ std::vector<Candidate> roughness(const config::Document& base) {
 
 std::vector<Candidate> lift(const config::Document& base) {
   const auto schema = schemaOf(base);
-  const std::string key = "coupling.forces.lift.enabled";
-  if (flagOf(base, schema, key)) return {};
-  return {switchCandidate("lift", "lift",
-                          "Saffman (1965) / Mei (1992) shear lift on the stones (docs/forces.md)",
-                          {{key, scalar("true")}})};
+  const std::string on = "coupling.forces.lift.enabled", key = "coupling.forces.lift.coefficient";
+  Candidate c;
+  c.name = "lift";
+  c.family = c.name;
+  c.summary =
+      "Saffman (1965) / Mei (1992) shear lift on the stones times C_L (docs/forces.md)";
+  c.keys = {on, key};
+  c.cause = key;
+  c.affects = kAllKinds;
+  ExtensionParameter p;
+  p.key = key;
+  p.unit = "-";
+  p.lower = 0;
+  if (flagOf(base, schema, on)) {
+    const double cl = numberOr(base, key, 1.0);
+    p.upper = std::min(10.0, std::max(4.0, 2 * cl));
+    p.neutral = cl;
+    p.start = cl + 0.5;
+  } else {
+    p.upper = 4;
+    p.neutral = 0;  // enabled with C_L = 0 is the baseline
+    p.start = 1;    // the law itself
+  }
+  c.parameter = p;
+  c.notApplicable = withoutStones(base, schema);
+  c.apply = [on, key](const config::Document& b, double v) {
+    config::Document d = withValues(b, {key}, {v});
+    d.set(on, scalar("true"));
+    return d;
+  };
+  return {c};
 }
 
 std::vector<Candidate> addedMass(const config::Document& base) {
@@ -227,6 +265,7 @@ std::vector<Candidate> addedMass(const config::Document& base) {
     p.start = 0.5;
   }
   c.parameter = p;
+  c.notApplicable = withoutStones(base, schema);
   c.apply = [on, key](const config::Document& b, double v) {
     config::Document d = withValues(b, {key}, {v});
     d.set(on, scalar("true"));
@@ -239,10 +278,12 @@ std::vector<Candidate> history(const config::Document& base) {
   const auto schema = schemaOf(base);
   const std::string key = "coupling.forces.history.enabled";
   if (flagOf(base, schema, key)) return {};
-  return {switchCandidate(
+  Candidate c = switchCandidate(
       "history", "history",
       "Basset history force over coupling.forces.history.window (Basset 1888; Maxey & Riley 1983)",
-      {{key, scalar("true")}})};
+      {{key, scalar("true")}});
+  c.notApplicable = withoutStones(base, schema);
+  return {c};
 }
 
 std::vector<Candidate> wallCorrection(const config::Document& base) {
@@ -268,7 +309,9 @@ std::vector<Candidate> wallCorrection(const config::Document& base) {
       "wall_correction", "wall_correction",
       "Faxen (1923) / Brenner (1961) drag factors for the nearest wall (walls from " + from + ")",
       {{key, scalar("true")}, {walls, list}});
-  if (list.size() == 0)
+  if (const std::string why = withoutStones(base, schema); !why.empty())
+    c.notApplicable = why;
+  else if (list.size() == 0)
     c.notApplicable =
         "no plane walls (coupling.forces.wall_correction.walls and dem.walls.planes are empty)";
   else if (list.size() > 64)
@@ -305,6 +348,7 @@ std::vector<Candidate> rollingResistance(const config::Document& base) {
     p.start = 0.1;
   }
   c.parameter = p;
+  c.notApplicable = withoutStones(base, schema);
   c.apply = [on, stone, wall](const config::Document& b, double v) {
     config::Document d = withValues(b, {stone, wall}, {v, v});
     d.set(on, scalar("true"));
@@ -338,7 +382,9 @@ std::vector<Candidate> turbulentDispersion(const config::Document& base) {
   c.parameter = p;
   const std::string closure =
       schema.find("cfd.turbulence.model") ? textOf(base, schema, "cfd.turbulence.model") : "";
-  if (closure == "laminar" || closure.empty())
+  if (const std::string why = withoutStones(base, schema); !why.empty())
+    c.notApplicable = why;
+  else if (closure == "laminar" || closure.empty())
     c.notApplicable =
         "needs the turbulent kinetic energy k of a turbulence closure (cfd.turbulence.model is " +
         (closure.empty() ? std::string("not ArmorFlow's") : closure) + ")";
@@ -369,7 +415,7 @@ std::vector<Candidate> stoneDensity(const config::Document& base) {
     if (ps && ps.IsSequence())
       for (const auto& it : ps) all.push_back(it["density"] ? it["density"].as<double>() : 2650.0);
     if (all.empty()) {
-      c.notApplicable = "no particles in dem.particles";
+      c.notApplicable = withoutStones(base, schema);
     } else if (std::any_of(all.begin(), all.end(), [&](double v) { return v != all.front(); })) {
       c.notApplicable =
           "the particles of dem.particles have different densities (one parameter cannot scale "
@@ -479,9 +525,10 @@ const std::vector<ExtensionFamily>& extensionRegistry() {
        "rough-wall functions u* = kappa U_P / ln(y_P/z0), z0 = ks/30, one candidate per wall face "
        "(docs/cfd.md)",
        roughness},
-      {"lift", "coupling.forces.lift.enabled", "none (switch)",
+      {"lift", "coupling.forces.lift.enabled, .coefficient", "C_L in [0, 4], 0 = baseline",
        "stones (probes through the coupling)",
-       "Saffman (1965) shear lift with Mei's (1992) correction (docs/forces.md)", lift},
+       "Saffman (1965) shear lift with Mei's (1992) correction, times C_L (docs/forces.md)",
+       lift},
       {"added_mass", "coupling.forces.added_mass.enabled, .coefficient",
        "C_m in [0, 2], 0 = baseline", "stones (probes through the coupling)",
        "C_m rho V (Du/Dt - dv/dt) (Auton et al. 1988) (docs/forces.md)", addedMass},

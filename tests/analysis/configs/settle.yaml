@@ -3,7 +3,9 @@
 # 2650 kg/m^3) in a glycerol-water mix (1000 kg/m^3, 0.5 Pa s): Stokes relaxation time
 # rho_s d^2 / (18 mu) = 0.03 s, terminal speed about 0.14 m/s at Re about 3, so the 0.3 s of
 # the one flow step hold the acceleration and the fall at terminal speed; the sphere does not
-# reach the floor (no contact). Its time series is the measured record (every 0.01 s).
+# reach the floor (no contact). Its time series is the measured record, sampled every 2.5 ms
+# (a 400 frames/s camera): twelve samples per relaxation time resolve the acceleration, which
+# tells inertia (density, added mass) from drag; at terminal speed only their ratio shows.
 run:
   name: settle
   progress_interval: 0
@@ -50,4 +52,5 @@ dem:
 cfd:
   solver: {pressure: pcg-ic}   # the multigrid does not pay on 72 cells
 output:
-  interval: 0.01
+  interval: 0.0025
+  fields: false   # the tracks need the particles only
