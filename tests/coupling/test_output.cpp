@@ -5,7 +5,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <sstream>
 
 #include "armorflow/coupling/RunOutput.hpp"
@@ -117,13 +116,16 @@ TEST(RunOutput, SnapshotsShareRepeatedLayoutsAndTheXdmfListsEachInOrder) {
   EXPECT_EQ(out.snapshotCount(), 5u);
   EXPECT_EQ(out.layoutCount(), 2u);
   const std::string x = readText(out.xdmfPath());
-  const std::regex particleGrid(
-      "<Grid Name=\"particles\" GridType=\"Uniform\">\\s*<Time Value=\"([0-9.e-]+)\"/>\\s*"
-      "<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"([0-9]+)\"[^]*?"
-      "results.h5:/snapshots/([0-9]+)/dem/position");
+  // Each particle block: "<snapshot>:<NumberOfElements>@<Time>", in the order of the file.
   std::vector<std::string> seen;
-  for (std::sregex_iterator it(x.begin(), x.end(), particleGrid), end; it != end; ++it)
-    seen.push_back((*it)[3].str() + ":" + (*it)[2].str() + "@" + (*it)[1].str());
+  const std::string open = "<Grid Name=\"particles\" GridType=\"Uniform\">";
+  auto between = [&](std::size_t from, const std::string& a, const std::string& b) {
+    const std::size_t p = x.find(a, from) + a.size();
+    return x.substr(p, x.find(b, p) - p);
+  };
+  for (std::size_t p = x.find(open); p != std::string::npos; p = x.find(open, p + 1))
+    seen.push_back(between(p, "results.h5:/snapshots/", "/dem/position") + ":" +
+                   between(p, "NumberOfElements=\"", "\"") + "@" + between(p, "<Time Value=\"", "\""));
   const std::vector<std::string> expected = {"000000:2@0.01", "000001:2@0.02", "000002:3@0.029999999999999999",
                                              "000003:2@0.040000000000000001", "000004:2@0.050000000000000003"};
   EXPECT_EQ(seen, expected) << x;
