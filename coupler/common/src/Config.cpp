@@ -4,7 +4,6 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
-#include <set>
 #include <sstream>
 #include <string_view>
 #include <unordered_map>
@@ -477,9 +476,9 @@ void validateMap(const YAML::Node& node, const Schema& schema, const std::string
   if (node.IsMap()) indexPaths(node, "", present);
   for (const auto& spec : schema.keys()) {
     const auto found = present.find(spec.key);
-    const std::string full = prefix + spec.key;
     if (found == present.end() || !found->second || found->second.IsNull()) {
       if (spec.required) {
+        const std::string full = prefix + spec.key;
         const std::string where = whereOf(full);
         issues.push_back({where, full, "<missing>",
                           where + ": key '" + full + "' is required: expected " +
@@ -487,24 +486,36 @@ void validateMap(const YAML::Node& node, const Schema& schema, const std::string
       }
       continue;
     }
-    checkValue(spec, found->second, whereOf, full, issues);
+    checkValue(spec, found->second, whereOf, prefix + spec.key, issues);
   }
   // Unknown keys: walk the document and compare with declared keys and their parents (views of
-  // the schema's own strings, sorted: the suggestions below go through them in this order).
-  std::set<std::string_view> declared, parents;
+  // the schema's own strings, sorted and unique: the suggestions below go through them in this
+  // order; sorted vectors rather than sets, one allocation each instead of one per key).
+  std::vector<std::string_view> declared, parents;
+  declared.reserve(schema.keys().size());
   for (const auto& spec : schema.keys()) {
     const std::string_view key = spec.key;
-    declared.insert(key);
+    declared.push_back(key);
     for (auto dot = key.find('.'); dot != std::string_view::npos; dot = key.find('.', dot + 1))
-      parents.insert(key.substr(0, dot));
+      parents.push_back(key.substr(0, dot));
   }
+  for (auto* v : {&declared, &parents}) {
+    std::sort(v->begin(), v->end());
+    v->erase(std::unique(v->begin(), v->end()), v->end());
+  }
+  auto contains = [](const std::vector<std::string_view>& v, std::string_view x) {
+    return std::binary_search(v.begin(), v.end(), x);
+  };
   std::function<void(const YAML::Node&, const std::string&)> walk = [&](const YAML::Node& n,
                                                                         const std::string& path) {
     for (auto it = n.begin(); it != n.end(); ++it) {
       // For a key that is not a name: the file and the key's own line, and the section it is in
       // (ostringstream: GCC 12 -Wrestrict false positive on string concatenation).
-      std::string section = prefix + path;
-      if (!section.empty() && section.back() == '.') section.pop_back();
+      auto sectionName = [&] {
+        std::string section = prefix + path;
+        if (!section.empty() && section.back() == '.') section.pop_back();
+        return section;
+      };
       auto keyWhere = [&] {
         std::string where = whereOf(prefix + path);  // "file[:line]", or the --set that made it
         if (it->first.Mark().line >= 0 && where.rfind("--set", 0) != 0) {
@@ -519,17 +530,18 @@ void validateMap(const YAML::Node& node, const Schema& schema, const std::string
         return where;
       };
       auto inSection = [&] {
+        const std::string section = sectionName();
         return section.empty() ? std::string("the top level") : "'" + section + "'";
       };
       if (!it->first.IsScalar()) {  // e.g. "{[1, 2]: x}" or "? {a: 1}": not a key name
-        const std::string where = keyWhere();
+        const std::string where = keyWhere(), section = sectionName();
         std::ostringstream msg;
         msg << where << ": a key in " << inSection() << " is '" << scalarText(it->first)
             << "': expected a plain key name";
         issues.push_back({where, section, scalarText(it->first), msg.str()});
         continue;
       }
-      const std::string k = it->first.Scalar();
+      const std::string& k = it->first.Scalar();  // lives in the document's node
       if (k.find('.') != std::string::npos) {
         // "fluid.density: 1025" is one key named "fluid.density": the readers split names at
         // '.' and would never see it, so the value would be dropped without a word.
@@ -547,12 +559,8 @@ void validateMap(const YAML::Node& node, const Schema& schema, const std::string
         continue;
       }
       const std::string p = path.empty() ? k : path + "." + k;
-      if (declared.count(p)) {
-        const KeySpec* s = schema.find(p);
-        if (s && s->type == Type::Map) continue;  // opaque
-        continue;
-      }
-      if (parents.count(p)) {
+      if (contains(declared, p)) continue;  // checked above (an opaque map: not looked into)
+      if (contains(parents, p)) {
         if (it->second.IsMap()) {
           walk(it->second, p);
         } else {
@@ -577,8 +585,8 @@ void validateMap(const YAML::Node& node, const Schema& schema, const std::string
       std::vector<std::string> siblings;
       std::string best;
       std::size_t bestD = 1000;
-      for (auto d = declared.lower_bound(parent); d != declared.end() && d->starts_with(parent);
-           ++d) {
+      for (auto d = std::lower_bound(declared.begin(), declared.end(), parent);
+           d != declared.end() && d->starts_with(parent); ++d) {
         const auto dot = d->find('.', parent.size());
         const std::string_view rest =
             d->substr(parent.size(), dot == std::string_view::npos ? dot : dot - parent.size());
