@@ -34,7 +34,8 @@ echo "build: $(( $(date +%s) - t0 )) s"
 WORK=$BUILD/fuzz
 SEEDS=$WORK/seeds
 mkdir -p "$WORK/artifacts"
-"$BUILD/bin/fuzz_seeds" "$SEEDS" "$ROOT"/configs/*.yaml "$ROOT"/tests/integration/configs/*.yaml
+"$BUILD/bin/fuzz_seeds" "$SEEDS" "$ROOT"/configs/*.yaml "$ROOT"/configs/flume/*.yaml \
+  "$ROOT"/tests/integration/configs/*.yaml
 
 status=0
 printf '%-13s %12s %8s %10s %8s  %s\n' target executions corpus "exec/s" crashes artifacts
