@@ -8,8 +8,11 @@
 // And: a body with a constant external torque gains angular momentum T·t exactly (1e-12).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
+#include "armorflow/dem/Rotation.hpp"
 #include "armorflow/dem/Scene.hpp"
 
 using namespace armorflow::dem;
@@ -101,4 +104,42 @@ TEST(RigidRotation, ConstantExternalTorqueGivesLinearMomentumGrowth) {
   // of 1e4 additions).
   const double x = 0.5 * F.x() / b.mass[0];
   EXPECT_NEAR(b.position[0].x() - x0.x(), x, 1e-9 * x);
+}
+
+// The half-angle cos/sin of the NO_SQUISH sub-rotations: Taylor series below |h| = 0.01 (no libm
+// call in the usual DEM step), libm above; both branches agree with libm within 2 ulp of 1 (4.4e-16
+// absolute) over the whole range, including the switch and negative angles.
+TEST(RotationHalfAngle, TaylorBranchAgreesWithLibm) {
+  double worst = 0.0;
+  for (double h = 1e-12; h < 0.05; h *= 1.01)
+    for (double sign : {1.0, -1.0}) {
+      double c = 0, s = 0;
+      rotation::halfAngleCosSin(sign * h, c, s);
+      worst = std::max({worst, std::abs(c - std::cos(sign * h)), std::abs(s - std::sin(sign * h))});
+    }
+  std::printf("largest difference from libm: %.3g\n", worst);
+  EXPECT_LT(worst, 4.5e-16);
+}
+
+// Cundall's local damping (Integrator.hpp): a body moving under a constant load feels
+// (1 − α)·F along its motion and (1 + α)·F against it. Thrown up at 2 m/s with α = 0.5 under
+// gravity it decelerates at 1.5 g (stops at t = 2/(1.5 g)), then falls at 0.5 g; the velocity
+// after 0.3 s follows within g·Δt (the one step at the turn); with α = 0 nothing changes (exactly
+// −g t + v0 to rounding), and the setting reads back.
+TEST(LocalDamping, ScalesTheLoadAlongAndAgainstTheMotion) {
+  const double g = 9.81, dt = 1e-4, v0 = 2.0, alpha = 0.5, t = 0.3;
+  for (double a : {0.0, alpha}) {
+    Scene scene;
+    scene.setGravity(Vec3(0, 0, -g));
+    scene.setTimeStep(dt);
+    scene.setLocalDamping(a);
+    EXPECT_EQ(scene.localDamping(), a);
+    scene.addBody(asymmetricClump(), Vec3::Zero(), Quat::Identity(), Vec3(0, 0, v0));
+    scene.advance(static_cast<long>(std::lround(t / dt)));
+    const double vz = scene.bodies().velocity[0].z();
+    const double tTurn = v0 / ((1 + a) * g);
+    const double expected = t < tTurn ? v0 - (1 + a) * g * t : -(1 - a) * g * (t - tTurn);
+    std::printf("alpha %.1f: v_z(%.1f s) = %.6f m/s, expected %.6f m/s\n", a, t, vz, expected);
+    EXPECT_NEAR(vz, expected, a == 0.0 ? 1e-12 : g * dt);
+  }
 }

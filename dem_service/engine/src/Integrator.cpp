@@ -59,6 +59,14 @@ void Integrator::updateBalls(const BodyArrays& bodies, BallArrays& balls, std::s
   }
 }
 
+namespace {
+// F_i ← F_i − α |F_i| sgn(v_i), per component (Cundall's local damping).
+inline void dampLocally(Vec3& f, const Vec3& v, double alpha) {
+  for (int i = 0; i < 3; ++i)
+    if (v[i] != 0.0) f[i] -= alpha * std::abs(f[i]) * (v[i] > 0.0 ? 1.0 : -1.0);
+}
+}  // namespace
+
 std::optional<std::size_t> Integrator::kickDrift(BodyArrays& bodies, BallArrays& balls, double dt,
                                                  int halfKicks) const {
   const std::size_t n = bodies.size();
@@ -70,6 +78,10 @@ std::optional<std::size_t> Integrator::kickDrift(BodyArrays& bodies, BallArrays&
   for (std::size_t b = 0; b < n; ++b) {
     Vec3 f, t;
     bodyLoads(bodies, balls, b, gravity_, f, t);
+    if (localDamping_ > 0.0) {
+      dampLocally(f, bodies.velocity[b], localDamping_);
+      dampLocally(t, bodies.angularVelocity[b], localDamping_);
+    }
     const Vec3 dv = f * (h * bodies.invMass[b]);
     const Vec3 dl = t * h;
     Vec3 v = bodies.velocity[b] + dv;
@@ -114,6 +126,10 @@ std::optional<std::size_t> Integrator::kick(BodyArrays& bodies, BallArrays& ball
   for (std::size_t b = 0; b < n; ++b) {
     Vec3 f, t;
     bodyLoads(bodies, balls, b, gravity_, f, t);
+    if (localDamping_ > 0.0) {
+      dampLocally(f, bodies.velocity[b], localDamping_);
+      dampLocally(t, bodies.angularVelocity[b], localDamping_);
+    }
     bodies.velocity[b] += f * (h * bodies.invMass[b]);
     bodies.angularMomentum[b] += t * h;
     bodies.angularVelocity[b] = angularVelocity(bodies, b);

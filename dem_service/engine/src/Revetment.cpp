@@ -294,6 +294,7 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
   const ContactParams prevStone = prev.stoneParams(), prevWall = prev.wallParams();
   const bool prevRolling = prev.rollingResistance();
   const double prevDt = scene.timeStep(), prevTime = scene.time();
+  const double prevDamping = scene.localDamping();
   const int prevThreads = scene.threads();
   if (s.threads > 0) scene.setThreads(s.threads);
   const BodyArrays& bodies = scene.bodies();
@@ -344,15 +345,28 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
   const double kFinal = std::max(s.settleContact.kn, s.settleWallContact.kn);
   const double soft = std::clamp(std::max(s.settleSoftening, 1e6 / kFinal), 1e-6, 1.0);
   rep.settleTimeStep = useStiffness(soft);
+  scene.setLocalDamping(s.settleLocalDamping);
+  // Settled = quiet at the end with the final parameters (and, when the settling was damped,
+  // without the damping); a soft phase that ends at its time limit is only logged.
   bool quiet = runUntilQuiet(rep.settleTimeStep, 0.1, s.settleMaxTime);
   if (soft < 1.0) {
+    if (!quiet)
+      log.info(std::string(fmt() << "revetment: soft settling phase ended at settle.max_time = "
+                                 << s.settleMaxTime << " s with the fastest stone at "
+                                 << rep.maxSpeed << " m/s; ramping the stiffness up"));
     const int stages = std::max(1, s.settleRampStages);
     for (int k = 1; k <= stages; ++k) {
       const double dt = useStiffness(std::pow(soft, 1.0 - static_cast<double>(k) / stages));
       scene.advance(std::max(1L, static_cast<long>(std::lround(s.settleRampTime / dt))));
     }
-    quiet = runUntilQuiet(scene.timeStep(), 0.05, s.settleMaxTime) && quiet;
+    quiet = runUntilQuiet(scene.timeStep(), 0.05, s.settleMaxTime);
   }
+  if (s.settleLocalDamping > 0.0) {
+    // Without the damping the layer must stay quiet (or become so) with the final parameters.
+    scene.setLocalDamping(0.0);
+    quiet = runUntilQuiet(scene.timeStep(), 0.05, s.settleMaxTime);
+  }
+  scene.setLocalDamping(prevDamping);
   rep.settled = quiet;
   rep.settleTime = scene.time() - prevTime;
   rep.settleSteps = scene.stepCount() - startSteps;

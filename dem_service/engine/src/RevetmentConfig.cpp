@@ -60,6 +60,9 @@ void declareRevetmentConfig(config::Schema& s) {
            "longest simulated time of each settling phase");
   s.number("settle.speed", d.settleSpeed, 1e-6, 1.0, "m/s",
            "settled when every stone (|v| + |ω| r_outer) is slower, 5 checks 0.01 s apart");
+  s.number("settle.local_damping", d.settleLocalDamping, 0.0, 0.99, "-",
+           "Cundall's local damping while settling (then off, and the layer checked quiet "
+           "without it); 0 = none");
 }
 
 RevetmentSettings readRevetmentSettings(const config::Config& c) {
@@ -94,6 +97,7 @@ RevetmentSettings readRevetmentSettings(const config::Config& c) {
   s.settleTimeStepFactor = c.number(p + "settle.time_step_factor");
   s.settleMaxTime = c.number(p + "settle.max_time");
   s.settleSpeed = c.number(p + "settle.speed");
+  s.settleLocalDamping = c.number(p + "settle.local_damping");
   // Cross-checks of the geometry (toe behind the wall, ramps longer than the reach, ...), with
   // the file:line of the slope key.
   try {

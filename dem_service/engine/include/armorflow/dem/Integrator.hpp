@@ -22,6 +22,13 @@ class Integrator {
   void setGravity(const Vec3& g) { gravity_ = g; }
   const Vec3& gravity() const { return gravity_; }
   void setThreads(int threads) { threads_ = threads; }
+  // Local (non-viscous) damping of Cundall (1987; PFC's "local damping"), for quasi-static
+  // settling only: each component of a body's force and torque is reduced by α |F_i| against the
+  // sign of the velocity / angular velocity component, F_i ← F_i − α |F_i| sgn(v_i). α in [0, 1);
+  // 0 (the default) is no damping. Not a physical force: the revetment builder uses it while
+  // settling and switches it off afterwards.
+  void setLocalDamping(double alpha) { localDamping_ = alpha; }
+  double localDamping() const { return localDamping_; }
 
   // `halfKicks` (1 or 2) kicks by Δt/2 with the current forces, then drifts by Δt and updates
   // the balls. Returns the lowest index of a body whose state became NaN/Inf, if any.
@@ -37,6 +44,7 @@ class Integrator {
  private:
   Vec3 gravity_{0.0, 0.0, -9.81};
   int threads_ = 1;
+  double localDamping_ = 0.0;
 };
 
 }  // namespace armorflow::dem

@@ -52,6 +52,10 @@ struct RevetmentSettings {
   double settleTimeStepFactor = 0.2;  // Δt = factor × critical time step
   double settleMaxTime = 4.0;         // s, simulated, per quiet phase
   double settleSpeed = 0.005;         // m/s: quiet when every stone is slower (5 checks in a row)
+  // Cundall's local damping α while settling (Integrator.hpp; PFC's default 0.7 for quasi-static
+  // settling): the soft, ramp and final phases run damped, then a last phase without damping
+  // checks that the layer stays quiet. 0: no damping.
+  double settleLocalDamping = 0.7;
   int threads = 1;                    // OpenMP threads while settling
 };
 

@@ -37,15 +37,29 @@ inline Quat rotateByWorldOmega(const Quat& q, const Vec3& omega, double dt) {
   return (r * q).normalized();
 }
 
+// cos and sin of a half angle h: by their Taylor series for |h| < 0.01 (the usual DEM step; the
+// truncation errors h⁸/8! and h⁹/9! are below 3e-21, under round-off), else from libm.
+inline void halfAngleCosSin(double h, double& c, double& s) {
+  const double h2 = h * h;
+  if (h2 < 1e-4) {
+    c = 1.0 - h2 * (0.5 - h2 * (1.0 / 24.0 - h2 / 720.0));
+    s = h * (1.0 - h2 * (1.0 / 6.0 - h2 * (1.0 / 120.0 - h2 / 5040.0)));
+  } else {
+    c = std::cos(h);
+    s = std::sin(h);
+  }
+}
+
 // Exact free rotation about body axis k by τ: q ← q ⊗ exp(e_k φ/2), L_b ← R_k(−φ) L_b,
-// φ = τ L_b,k / I_k.
+// φ = τ L_b,k / I_k. cos φ and sin φ follow from the half angle (double-angle formulas).
 inline void rotateAboutBodyAxis(Quat& q, Vec3& lBody, const Vec3& invInertia, int k, double tau) {
   const double phi = tau * lBody[k] * invInertia[k];
-  const double ch = std::cos(0.5 * phi), sh = std::sin(0.5 * phi);
+  double ch, sh;
+  halfAngleCosSin(0.5 * phi, ch, sh);
   Quat r(ch, 0.0, 0.0, 0.0);
   r.vec()[k] = sh;
   q = q * r;
-  const double c = std::cos(phi), s = std::sin(phi);
+  const double c = (ch - sh) * (ch + sh), s = 2.0 * sh * ch;
   const int a = (k + 1) % 3, b = (k + 2) % 3;
   const double la = lBody[a], lb = lBody[b];
   lBody[a] = c * la + s * lb;

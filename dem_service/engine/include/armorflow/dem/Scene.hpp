@@ -46,6 +46,9 @@ class Scene {
   // ---- parameters ----
   void setGravity(const Vec3& g) { integrator_.setGravity(g); }  // m/s²
   const Vec3& gravity() const { return integrator_.gravity(); }
+  // Cundall's local damping α (Integrator.hpp), for quasi-static settling; 0 = none (default).
+  void setLocalDamping(double alpha) { integrator_.setLocalDamping(alpha); }
+  double localDamping() const { return integrator_.localDamping(); }
   void setSkin(double skin);  // m, Verlet skin
   double skin() const { return list_.skin(); }
   void setThreads(int threads);  // OpenMP threads (results do not depend on it)
