@@ -129,14 +129,18 @@ def height_difference(new, old, floor):
 # ---------------------------------------------------------------------------------------------
 # Reading
 # ---------------------------------------------------------------------------------------------
-def read_run(path):
+def open_h5(path, expected):
+    """path opened read-only as HDF5, or InputError naming it and what was expected there."""
     if not os.path.isfile(path):
-        raise InputError(f"{path}: file not found (expected the run's results.h5)")
+        raise InputError(f"{path}: file not found (expected {expected})")
     try:
-        f = h5py.File(path, "r")
+        return h5py.File(path, "r")
     except OSError as e:
         raise InputError(f"{path}: cannot be opened as HDF5 ({e})")
-    with f:
+
+
+def read_run(path):
+    with open_h5(path, "the run's results.h5") as f:
         if "snapshots" not in f or len(f["snapshots"]) == 0:
             raise InputError(f"{path}: no /snapshots (the run wrote no output interval)")
         snaps = []
@@ -186,13 +190,7 @@ def read_run(path):
 def read_measured_probes(path, case):
     """{(step, probe): (speed, uncertainty or nan)} of one case. Refuses, naming the file and the
     record, what is not the format (InputError, exit 2)."""
-    if not os.path.isfile(path):
-        raise InputError(f"{path}: file not found (expected measured data, docs/measured-data.md)")
-    try:
-        f = h5py.File(path, "r")
-    except OSError as e:
-        raise InputError(f"{path}: cannot be opened as HDF5 ({e})")
-    with f:
+    with open_h5(path, "measured data, docs/measured-data.md") as f:
         fmt_, ver = text_attr(f, "format"), f.attrs.get("version", None)
         if fmt_ != "armorflow-measured":
             raise InputError(f"{path}: format '{fmt_}' (expected 'armorflow-measured')")

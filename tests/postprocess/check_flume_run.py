@@ -124,17 +124,24 @@ for k in steps:
     def body_ids(s):
         return np.array([int(s["id"][b]) for b in s["body"]])
 
+    # A ball moved by delta changes the height of a grid point under it by at most
+    # delta + sqrt(2 r delta): z = z_c + sqrt(r^2 - d^2) is steep at the rim of its cap (a stone
+    # resting with round-off motion of 1e-13 m changes a rim point by up to 1e-7 m). So stones
+    # that moved by more than MOVED are "displaced", and a point "changed" when |dh| exceeds what
+    # the others can do there: MOVED + sqrt(2 r_max MOVED).
+    MOVED = 1e-9  # m
     bo, bn = body_ids(old), body_ids(new)
     moved = set()
     for i in ids:
         a, b = old["bpos"][bo == i], new["bpos"][bn == i]
-        if a.shape != b.shape or np.max(np.abs(a - b)) > 1e-9:
+        if a.shape != b.shape or np.max(np.abs(a - b)) > MOVED:
             moved.add(int(i))
+    rim = MOVED + np.sqrt(2.0 * max(old["brad"].max(), new["brad"].max()) * MOVED)
     mo = [(p, r) for p, r, i in zip(old["bpos"], old["brad"], bo) if i in moved]
     mn = [(p, r) for p, r, i in zip(new["bpos"], new["brad"], bn) if i in moved]
     foot = ~np.isnan(top_surface(mo, x0, y0, dx, nx, ny)) | ~np.isnan(
         top_surface(mn, x0, y0, dx, nx, ny))
-    changed = np.nan_to_num(np.abs(dh)) > 1e-9  # m; round-off motion of resting stones is ~1e-13
+    changed = np.nan_to_num(np.abs(dh)) > rim  # m
     check(not (changed & ~foot).any(),
           f"step {k}: the map changes only under displaced stones ({int(changed.sum())} points, "
           f"{len(moved)} stones moved)")
