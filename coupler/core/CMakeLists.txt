@@ -7,6 +7,7 @@ add_library(armorflow_coupling
   src/SecuritySettings.cpp
   src/EngineSchemas.cpp
   src/TimeStepPlanner.cpp
+  src/LoadRamp.cpp
   src/PreflowMonitor.cpp
   src/ProcessGroup.cpp
   src/RunOutput.cpp

@@ -115,3 +115,30 @@ TEST(ReadRunSettings, FuzzedPrismCornerInHexIsReadNotThrownOut) {
   const RunSettings s = readRunSettings(doc);
   EXPECT_NE(s.cfdYaml.find("0x10"), std::string::npos) << s.cfdYaml;
 }
+
+// The one-way load ramp (coupling.one_way.ramp): read, and refused before anything starts when it
+// cannot run (longer than its stage, or the stage switched off), naming the file, key and values.
+TEST(ReadRunSettings, OneWayLoadRampIsReadAndRefusedWhereItCannotRun) {
+  EXPECT_EQ(readRunSettings(tiny()).oneWayRamp, 0.0);  // default: the loads at once
+  EXPECT_EQ(readRunSettings(tiny({"coupling.one_way.ramp=0.015"})).oneWayRamp, 0.015);
+  const auto refusal = [](const std::vector<std::string>& o) {
+    try {
+      (void)readRunSettings(tiny(o));
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ExitCode::Config);
+      return std::string(e.what());
+    }
+    return std::string("no exception");
+  };
+  const std::string longer = refusal({"coupling.one_way.ramp=0.05"});  // the stage is 0.02 s
+  EXPECT_NE(longer.find("tiny.yaml"), std::string::npos) << longer;
+  EXPECT_NE(longer.find("key 'coupling.one_way.ramp' = 0.05 s: expected at most "
+                        "coupling.one_way.duration = 0.02 s"),
+            std::string::npos)
+      << longer;
+  const std::string off = refusal({"coupling.one_way.ramp=0.01", "coupling.one_way.enabled=false"});
+  EXPECT_NE(off.find("key 'coupling.one_way.ramp' = 0.01 s: the load ramp runs in the one-way "
+                     "stage, which coupling.one_way.enabled = false switches off"),
+            std::string::npos)
+      << off;
+}

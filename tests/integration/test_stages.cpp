@@ -1,6 +1,9 @@
 // The real executables on loopback (ipc), through all stages: pre-flow, one-way, two-way, settle.
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <sstream>
+
 #include "Process.hpp"
 
 using namespace armorflow::testing;
@@ -56,4 +59,50 @@ TEST(CoupledRun, ParallelSchemeGivesTheSameStagesAndKeepsClocksInStep) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(h5py(dir + "/run/results.h5", "sorted(set(int(s) for s in f['series/stage'][:]))"),
             "[1, 2, 3, 4]");
+}
+
+// The one-way load ramp (coupling.one_way.ramp, Advance.load_factor): the DEM applies
+// lambda(t) = (1 - cos(pi t / T))/2 of the frozen flow's loads, t from the stage start. With drag
+// and the pressure-gradient force off, the only load is buoyancy rho V |g| (z), which does not
+// depend on the particles' motion, so each one-way snapshot's fluid force must be exactly
+// lambda(t) rho V |g|, and the stage must end at the full load.
+TEST(CoupledRun, OneWayLoadRampRaisesTheFluidLoadsOnTheDemAlongAHalfCosine) {
+  const std::string dir = tempDir("ramp");
+  const auto r = run({bin("armorflow"), "run", src("tests/integration/configs/tiny.yaml"), "--out",
+                      dir + "/run", "--set", "flow.steps=[{velocity: 0.3, duration: 0.02}]",
+                      "--set", "coupling.one_way.duration=0.1", "--set", "coupling.one_way.ramp=0.08",
+                      "--set", "coupling.forces.drag.correction_factor=0", "--set",
+                      "coupling.forces.pressure_gradient.enabled=false", "--set", "output.interval=0.005"},
+                     dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE((r.out + r.err).find("rise from 0 to full over 0.08 s"), std::string::npos) << r.err;
+  const std::string h5 = dir + "/run/results.h5";
+  // t0: the end of the pre-flow = the start of the one-way stage.
+  {
+    std::ofstream py(dir + "/check.py");
+    py << "import sys, h5py, numpy as np\n"
+          "f = h5py.File(sys.argv[1], 'r')\n"
+          "st = f['series/stage'][:]; t = f['series/time'][:]; i = int(np.argmax(st == 2)); t0 = t[i - 1]\n"
+          "rows = []\n"
+          "for k in f['snapshots']:\n"
+          "    s = f['snapshots'][k]\n"
+          "    if int(s.attrs['stage'][0]) != 2: continue\n"
+          "    tt = float(s.attrs['time'][0]) - t0; lam = 0.5 * (1 - np.cos(np.pi * min(tt, 0.08) / 0.08))\n"
+          "    full = 1000 * 9.81 * s['dem/volume'][:]\n"
+          "    rows.append((lam, float(np.abs(s['dem/fluid_force'][:, 2] - lam * full).max()),\n"
+          "                 float(np.abs(s['dem/fluid_force'][:, :2]).max())))\n"
+          "print(len(rows), sum(1 for x in rows if 0.05 < x[0] < 0.95), max(x[1] for x in rows),\n"
+          "      max(x[2] for x in rows), rows[-1][0])\n";
+  }
+  const auto c = run({"/usr/bin/python3", dir + "/check.py", h5}, dir);
+  ASSERT_EQ(c.code, 0) << c.err;
+  std::istringstream out(c.out);
+  int n = 0, inside = 0;
+  double errZ = 1, maxXY = 1, last = 0;
+  out >> n >> inside >> errZ >> maxXY >> last;
+  EXPECT_GE(n, 10) << "one-way snapshots";
+  EXPECT_GE(inside, 5) << "snapshots inside the ramp (0.05 < lambda < 0.95)";
+  EXPECT_LT(errZ, 1e-12) << "N: fluid force z - lambda rho V |g|";  // rho V |g| = 0.33 N
+  EXPECT_LT(maxXY, 1e-15) << "N: no horizontal load with drag and pressure gradient off";
+  EXPECT_EQ(last, 1.0) << "the stage ends at the full load";
 }

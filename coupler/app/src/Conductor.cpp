@@ -17,6 +17,7 @@
 #include "armorflow/common/Log.hpp"
 #include "armorflow/coupling/CheckpointStore.hpp"
 #include "armorflow/coupling/DurableFile.hpp"
+#include "armorflow/coupling/LoadRamp.hpp"
 #include "armorflow/coupling/PreflowMonitor.hpp"
 #include "armorflow/coupling/ProcessGroup.hpp"
 #include "armorflow/coupling/RunOutput.hpp"
@@ -300,8 +301,12 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
   inlet_ = inlet;
   lastStepDt_ = target - t_;
   ++step_;
-  Advance toCfd{stage, target, inlet, newStage, std::nullopt, std::nullopt, std::nullopt};
-  Advance toDem{stage, target, inlet, newStage, std::nullopt, std::nullopt, std::nullopt};
+  Advance toCfd{stage, target, inlet, newStage, std::nullopt, std::nullopt, std::nullopt, std::nullopt};
+  Advance toDem{stage, target, inlet, newStage, std::nullopt, std::nullopt, std::nullopt, std::nullopt};
+  // The load ramp: the DEM applies this fraction of the frozen flow's loads in this step (the
+  // value at the step's end, so the step that ends the ramp applies the full loads).
+  if (stage == Stage::OneWay && s_.oneWayRamp > 0)
+    toDem.loadFactor = coupling::halfCosineRamp(target - cur_.phaseStart, s_.oneWayRamp);
   const bool coupled = stage == Stage::TwoWay;
   // The DEM's state goes to the CFD by move (no copy of the arrays); the DEM's reply refreshes it.
   const std::size_t demParticles = demState_ ? demState_->size() : 0;
@@ -498,6 +503,10 @@ void Group::advanceSchedule() {
     }
     case Phase::OneWay:
       if (!(s_.oneWay && s_.oneWayDuration > 0)) return enterPhase(Phase::TwoWay);
+      if (cur_.phaseSteps == 0 && s_.oneWayRamp > 0)
+        log_.info(fmt() << "one-way: the fluid loads on the DEM rise from 0 to full over "
+                        << s_.oneWayRamp << " s (half-cosine ramp) of the " << s_.oneWayDuration
+                        << " s stage");
       return stepOf(Stage::OneWay, std::max(1L, stepsFor(s_.oneWayDuration)), fstep.velocity, Phase::TwoWay);
     case Phase::TwoWay:
       return stepOf(Stage::TwoWay, stepsFor(fstep.duration), fstep.velocity, Phase::Settle);
@@ -695,7 +704,7 @@ RunSummary Group::run() {
       apply(*resumeFrom_);
     } else {
       // The DEM's initial state (held pre-flow request to the current time: nothing moves).
-      dem_->send(Advance{Stage::PreFlow, t_, 0.0, true, {}, {}, {}}, 0, t_);
+      dem_->send(Advance{Stage::PreFlow, t_, 0.0, true, {}, {}, {}, {}}, 0, t_);
       auto r = dem_->await<AdvanceReply>("AdvanceReply");
       checkClock(*dem_, r.reachedTime, t_);
       if (!r.particles) throw peerError("dem_service sent no initial porosity and particle states");

@@ -7,6 +7,7 @@
 
 #include "armorflow/common/Endpoint.hpp"
 #include "armorflow/common/Error.hpp"
+#include "armorflow/common/Log.hpp"
 #include "armorflow/coupling/EngineSchemas.hpp"
 
 namespace armorflow::coupling {
@@ -83,6 +84,9 @@ config::Schema runSchema(const std::string& cfdSolver) {
   s.boolean("coupling.one_way.enabled", true,
             "impose the developed flow on the DEM (frozen flow) before two-way coupling");
   s.number("coupling.one_way.duration", 0.1, 0.0, 1e5, "s", "length of the one-way stage");
+  s.number("coupling.one_way.ramp", 0.0, 0.0, 1e5, "s",
+           "the fluid loads on the DEM rise from 0 to full over this time at the start of the "
+           "one-way stage (half-cosine ramp, within the stage); 0 = at once");
   s.choice("coupling.scheme", std::string("staggered"), {"staggered", "parallel"},
            "staggered: CFD then DEM in each step; parallel: both at once, forces lag one step");
   s.number("coupling.interval", 0.0, 0.0, 10.0, "s",
@@ -194,6 +198,15 @@ RunSettings readValidated(const config::Document& doc, const config::Schema& sch
                       std::to_string(r.preflow.maxTime));
   r.oneWay = c.boolean("coupling.one_way.enabled");
   r.oneWayDuration = c.number("coupling.one_way.duration");
+  r.oneWayRamp = c.number("coupling.one_way.ramp");
+  if (r.oneWayRamp > 0 && !r.oneWay)
+    throw configError(fmt() << c.where("coupling.one_way.ramp") << ": key 'coupling.one_way.ramp' = "
+                            << r.oneWayRamp << " s: the load ramp runs in the one-way stage, which coupling.one_way.enabled "
+                               "= false switches off; expected 0 or the stage enabled");
+  if (r.oneWayRamp > r.oneWayDuration)
+    throw configError(fmt() << c.where("coupling.one_way.ramp") << ": key 'coupling.one_way.ramp' = "
+                            << r.oneWayRamp << " s: expected at most coupling.one_way.duration = "
+                            << r.oneWayDuration << " s (the ramp runs within the stage)");
   r.scheme = c.string("coupling.scheme");
   r.rules.requestedInterval = c.number("coupling.interval");
   r.rules.maxRelaxationRatio = c.number("coupling.max_relaxation_ratio");

@@ -430,6 +430,7 @@ std::vector<zmq::message_t> encode(const Message& m) {
           x->set_target_time(b.targetTime);
           x->set_inlet_velocity(b.inletVelocity);
           x->set_new_stage(b.newStage);
+          if (b.loadFactor) x->set_load_factor(*b.loadFactor);
           if (b.particles) writeParticles(w, *b.particles);
           if (b.forces) writeForces(w, *b.forces);
           if (b.flow) writeFlow(w, *b.flow);
@@ -589,6 +590,12 @@ Message decode(std::vector<zmq::message_t>& frames, const DecodeContext& ctx) {
       b.targetTime = x.target_time();
       b.inletVelocity = x.inlet_velocity();
       b.newStage = x.new_stage();
+      if (x.has_load_factor()) {
+        if (!(x.load_factor() >= 0.0 && x.load_factor() <= 1.0))
+          r.fail("Advance load_factor is " + std::to_string(x.load_factor()) +
+                 ", expected a value in [0, 1]");
+        b.loadFactor = x.load_factor();
+      }
       if (r.has("porosity")) b.particles = readParticles(r);
       if (r.has("force_id")) b.forces = readForces(r);
       if (r.has("flow_velocity")) b.flow = readFlow(r);

@@ -204,7 +204,7 @@ void DemService::applyForces(const ForceData& f) {
   model_->setExternalLoads(loads_);
 }
 
-void DemService::applyFrozenFlow() {
+void DemService::applyFrozenFlow(double loadFactor) {
   std::vector<fluid::ParticleState> ps;
   for (const auto& b : model_->bodies()) {
     fluid::ParticleState p;
@@ -220,7 +220,8 @@ void DemService::applyFrozenFlow() {
   std::vector<fluid::ParticleForce> out;
   forces_->compute(*frozen_, ps, model_->time(), std::max(couplingInterval_, model_->timeStep()), out);
   loads_.resize(out.size());
-  for (std::size_t i = 0; i < out.size(); ++i) loads_[i] = {out[i].id, out[i].total, out[i].torque};
+  for (std::size_t i = 0; i < out.size(); ++i)
+    loads_[i] = {out[i].id, loadFactor * out[i].total, loadFactor * out[i].torque};
   model_->setExternalLoads(loads_);
 }
 
@@ -252,8 +253,9 @@ AdvanceReply DemService::advance(const Advance& a, const Header&) {
         frozen_ = std::move(f);
       }
       if (!frozen_) throw peerError("one-way Advance without a flow field (none was sent at the stage start)");
+      const double factor = a.loadFactor.value_or(1.0);  // in [0, 1]: the codec checked it
       const long n = substepsTo(a.targetTime);
-      applyFrozenFlow();
+      applyFrozenFlow(factor);
       model_->advance(n);
       model_->setTime(a.targetTime);
       break;

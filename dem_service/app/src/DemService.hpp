@@ -25,7 +25,7 @@ class DemService : public wire::SolverHandler {
  private:
   wire::ParticleData state() const;
   void applyForces(const wire::ForceData& f);
-  void applyFrozenFlow();
+  void applyFrozenFlow(double loadFactor);  // loads of the frozen flow x loadFactor (the ramp)
   long substepsTo(double target) const;
   double kineticEnergy() const;
   void readInjection();

@@ -46,6 +46,7 @@ struct RunSettings {
   PreflowSettings preflow;
   bool oneWay = true;
   double oneWayDuration = 0.1;  // s
+  double oneWayRamp = 0;        // s, fluid loads on the DEM ramped 0 -> 1 over this (0 = at once)
   std::string scheme = "staggered";  // "staggered" | "parallel"
   TimeStepRules rules;
   double heartbeatTimeout = 10, heartbeatInterval = 0.25, startupTimeout = 30;  // s

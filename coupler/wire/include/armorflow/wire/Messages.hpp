@@ -105,6 +105,7 @@ struct Advance {
   std::optional<ParticleData> particles;  // to the CFD (pre-flow: porosity only)
   std::optional<ForceData> forces;        // to the DEM, two-way
   std::optional<FlowFieldData> flow;      // to the DEM, one-way
+  std::optional<double> loadFactor;       // to the DEM, one-way: loads x this (absent = 1)
 };
 struct AdvanceReply {
   Stage stage = Stage::Unspecified;
