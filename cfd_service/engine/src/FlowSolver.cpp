@@ -1443,51 +1443,34 @@ void FlowSolver::Impl::distributeSource() {
         const Vec3& N = cellSource[gidx(i, j, k)];
         const double beta = cellBeta[gidx(i, j, k)];
         const auto c = static_cast<std::size_t>(Lc.idx(i, j, k));
-        // The drag coefficient goes to the faces the source goes to (both halves, or the one
-        // solvable face); where the source is dropped, so is the implicit part.
-        if (beta > 0.0 && !solid[c])
-          for (int d = 0; d < ndim; ++d) {
-            const auto ud = static_cast<std::size_t>(d);
-            const Layout& L = Lf[ud];
-            const auto fm = static_cast<std::size_t>(L.idx(i, j, k));
-            const auto fp = static_cast<std::size_t>(L.idx(i, j, k) + L.s[ud]);
-            const bool um = ftype[ud][fm] == Unknown, up = ftype[ud][fp] == Unknown;
-            if (um && up) {
-              srcBeta[ud][fm] += 0.5 * beta;
-              srcBeta[ud][fp] += 0.5 * beta;
-            } else if (um) {
-              srcBeta[ud][fm] += beta;
-            } else if (up) {
-              srcBeta[ud][fp] += beta;
-            }
-          }
-        for (int d = 0; d < 3; ++d) {
-          const auto ud = static_cast<std::size_t>(d);
-          if (N[d] == 0.0) continue;
-          if (d >= ndim || solid[c]) {
-            dropped[d] += N[d];
-            continue;
-          }
+        // A cell's value goes to its solvable faces in direction d: half to each, or all to the
+        // one solvable face; false when neither is solvable. The source and the drag coefficient
+        // follow the same rule, so where the source is dropped, so is the implicit part.
+        const auto toFaces = [&](std::size_t ud, double value, std::vector<double>& faces) {
           const Layout& L = Lf[ud];
           const auto fm = static_cast<std::size_t>(L.idx(i, j, k));
           const auto fp = static_cast<std::size_t>(L.idx(i, j, k) + L.s[ud]);
           const bool um = ftype[ud][fm] == Unknown, up = ftype[ud][fp] == Unknown;
           if (um && up) {
-            src[ud][fm] += 0.5 * N[d];
-            src[ud][fp] += 0.5 * N[d];
+            faces[fm] += 0.5 * value;
+            faces[fp] += 0.5 * value;
           } else if (um) {
-            src[ud][fm] += N[d];
+            faces[fm] += value;
           } else if (up) {
-            src[ud][fp] += N[d];
-          } else {
-            dropped[d] += N[d];
-            continue;
+            faces[fp] += value;
           }
-          applied[d] += N[d];
+          return um || up;
+        };
+        if (beta > 0.0 && !solid[c])
+          for (std::size_t ud = 0; ud < static_cast<std::size_t>(ndim); ++ud)
+            toFaces(ud, beta, srcBeta[ud]);
+        for (int d = 0; d < 3; ++d) {
+          const auto ud = static_cast<std::size_t>(d);
+          if (N[d] != 0.0 && (d >= ndim || solid[c] || !toFaces(ud, N[d], src[ud])))
+            dropped[d] += N[d];
         }
       }
   // The applied total as summed over the faces (what the momentum equations see).
-  applied.setZero();
   for (int d = 0; d < ndim; ++d) {
     const auto ud = static_cast<std::size_t>(d);
     applied[d] = deterministicSum(src[ud].size(), [&](std::size_t f) { return src[ud][f]; });
