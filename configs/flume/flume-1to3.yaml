@@ -40,7 +40,10 @@ flow:
 coupling:
   preflow: {max_time: 10.0, min_time: 2.0, window: 1.0, residual_tolerance: 1.0e-4,
             probe_change_tolerance: 5.0e-3}
-  one_way: {enabled: true, duration: 0.2}
+  # The developed flow's loads reach the stones over a 2 s half-cosine ramp (about 4 particle
+  # relaxation times) instead of at once: with the full load as a step, most of the stones that
+  # moved in a step moved in its first second (docs/flume.md, "The sudden start").
+  one_way: {enabled: true, duration: 2.2, ramp: 2.0}
   # Both solvers at once (forces lag one coupling step). The interval is the CFD's Courant step
   # (8.3 ms = 0.017 tau_p, tau_p = 0.49 s): the drag is held for at most 1.7 % of the stones'
   # relaxation time; against the CFDEM default 0.005 (2.4 ms) a 1.54 m/s trial gave the same

@@ -105,35 +105,43 @@ TEST(Checkpoint, KilledAndResumedRunEqualsTheUninterruptedOne) {
   ASSERT_EQ(ref.code, 0) << ref.err;
 
   // Checkpoints every 0.03 s, the newest two kept; the coupler dies (SIGKILL) at the start of
-  // coupling step 30, in the first two-way stage, after output written past the last checkpoint.
+  // coupling step 36, in the first two-way stage (steps 25-56), after output written past the
+  // last checkpoint.
   const std::string run1 = dir + "/run";
   const auto killed = runWithEnv(tinyRun(run1, {"--set", "checkpoint.interval=0.03", "--set", "checkpoint.keep=2"}),
-                                 dir, "ARMORFLOW_TEST_KILL_AT_STEP", "30");
+                                 dir, "ARMORFLOW_TEST_KILL_AT_STEP", "36");
   ASSERT_EQ(killed.code, 128 + SIGKILL) << killed.err;
   const std::string status = readFile(run1 + "/status.txt");
   EXPECT_EQ(value(status, "state"), "running") << status;
   const auto steps = manifestSteps(run1);
   ASSERT_EQ(steps.size(), 2u) << readFile(run1 + "/checkpoints/manifest.yaml");
-  EXPECT_LT(steps.back(), 30);
+  EXPECT_LT(steps.back(), 36);
   EXPECT_GT(std::stoi(value(status, "series_rows")), steps.back())
       << "the kill must come after output written past the checkpoint (to be truncated)";
   int dirs = 0;
   for (const auto& e : fs::directory_iterator(run1 + "/checkpoints")) dirs += e.is_directory();
   EXPECT_EQ(dirs, 2) << "only the checkpoints the manifest names are on disk";
 
-  // Resumed, and killed again at step 66: its latest checkpoint is then one of the one-way
-  // stage of the second flow step (the DEM holds the frozen flow field).
-  const auto again = runWithEnv({bin("armorflow"), "resume", run1}, dir, "ARMORFLOW_TEST_KILL_AT_STEP", "66");
+  // Resumed, and killed again at step 70: its latest checkpoint is then one of the pre-flow of
+  // the second flow step (steps 63-80; the CFD gets the held bed again for its drag); resumed
+  // and killed at step 88: its latest checkpoint is one of the one-way stage (steps 81-86; the
+  // DEM holds the frozen flow field).
+  const auto again = runWithEnv({bin("armorflow"), "resume", run1}, dir, "ARMORFLOW_TEST_KILL_AT_STEP", "70");
   ASSERT_EQ(again.code, 128 + SIGKILL) << again.err;
   char id[32];
   std::snprintf(id, sizeof id, "step-%09d", steps.back());
   EXPECT_NE(again.err.find(std::string("resuming from checkpoint ") + id), std::string::npos) << again.err;
+  const std::regex resumedFrom("resuming from checkpoint step-0*([0-9]+) at t = [^(]*\\(coupling step [0-9]+, ([a-z-]+)\\)");
+  std::smatch m;
+  const auto again2 = runWithEnv({bin("armorflow"), "resume", run1}, dir, "ARMORFLOW_TEST_KILL_AT_STEP", "88");
+  ASSERT_EQ(again2.code, 128 + SIGKILL) << again2.err;
+  ASSERT_TRUE(std::regex_search(again2.err, m, resumedFrom)) << again2.err;
+  EXPECT_LT(std::stoi(m[1]), 70);
+  EXPECT_EQ(m[2], "pre-flow") << again2.err;
   const auto resumed = run({bin("armorflow"), "resume", run1}, dir, 120s);
   ASSERT_EQ(resumed.code, 0) << resumed.err;
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(resumed.err, m, std::regex("resuming from checkpoint step-0*([0-9]+) at t = [^(]*\\(coupling step [0-9]+, ([a-z-]+)\\)")))
-      << resumed.err;
-  EXPECT_LT(std::stoi(m[1]), 66);
+  ASSERT_TRUE(std::regex_search(resumed.err, m, resumedFrom)) << resumed.err;
+  EXPECT_LT(std::stoi(m[1]), 88);
   EXPECT_EQ(m[2], "one-way") << resumed.err;
   EXPECT_NE(resumed.out.find("run complete"), std::string::npos);
   EXPECT_EQ(compareRuns(dir, dir + "/ref", run1).substr(0, 4), "same") << compareRuns(dir, dir + "/ref", run1);
@@ -186,12 +194,12 @@ TEST(NumericalFailure, NanInTheDemStateStopsTheRunInThatStepAndTheCheckpointStil
   const std::string dir = tempDir("ckpt-nan");
   const auto ref = run(tinyRun(dir + "/ref"), dir, 120s);
   ASSERT_EQ(ref.code, 0) << ref.err;
-  // A NaN in the x velocity of the third particle of the first DEM state sent at t >= 0.3 s
-  // (first two-way stage), with checkpoints every 0.05 s.
+  // A NaN in the x velocity of the third particle of the first DEM state sent at t >= 0.33 s
+  // (first two-way stage, t = 0.322-0.422 s), with checkpoints every 0.05 s.
   const std::string runDir = dir + "/run";
-  const double injectAt = 0.3;
+  const double injectAt = 0.33;
   const auto r = runWithEnv(tinyRun(runDir, {"--set", "checkpoint.interval=0.05"}), dir,
-                            "ARMORFLOW_INJECT_NAN", "particle_velocity:2:0.3");
+                            "ARMORFLOW_INJECT_NAN", "particle_velocity:2:0.33");
   ASSERT_EQ(r.code, 6) << r.err;
   const std::string id = h5py(dir + "/ref/results.h5", "int(f['snapshots/000000/dem/id'][2])");
   std::smatch m;

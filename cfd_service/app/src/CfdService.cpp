@@ -143,12 +143,23 @@ AdvanceReply CfdService::advance(const Advance& a, const Header&) {
   r.stage = a.stage;
   switch (a.stage) {
     case Stage::PreFlow:
-      if (a.particles) solver_->setPorosity(a.particles->porosity, a.particles->solidVelocity);
-      solver_->setParticleMomentumSource(std::vector<Vec3>(setup_.grid.cellCount(), Vec3::Zero()));
+      if (a.particles) {  // at the stage start (and after a restart): the bed as it is held
+        // Held: the bed does not move, so it displaces no fluid (solid velocity zero).
+        solver_->setPorosity(a.particles->porosity,
+                             std::vector<Vec3>(a.particles->solidVelocity.size(), Vec3::Zero()));
+        held_ = *a.particles;
+        for (auto& v : held_->velocity) v.setZero();
+        for (auto& w : held_->angularVelocity) w.setZero();
+      }
       solver_->setInletVelocity(a.inletVelocity);
+      if (forces_->settings().heldBedDrag && held_ && held_->size() > 0)
+        (void)couple(*held_, a.targetTime - solver_->time());
+      else
+        solver_->setParticleMomentumSource(std::vector<Vec3>(setup_.grid.cellCount(), Vec3::Zero()));
       step(a.targetTime, r);
       break;
     case Stage::OneWay:  // held: the developed flow is frozen and imposed on the DEM
+      held_.reset();
       if (a.newStage) {
         const auto f = flowField();
         r.flow = FlowFieldData{f.velocity, f.pressure, f.pressureGradient, f.porosity, f.k};

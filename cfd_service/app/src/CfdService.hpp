@@ -5,6 +5,7 @@
 // returns the forces and the probe samples; at the start of the one-way stage it returns the
 // developed flow field.
 #include <memory>
+#include <optional>
 
 #include "armorflow/cfd/FlowSolver.hpp"
 #include "armorflow/fluid/ParticleForceModel.hpp"
@@ -32,6 +33,9 @@ class CfdService : public wire::SolverHandler {
   std::unique_ptr<cfd::FlowSolver> solver_;
   std::unique_ptr<fluid::ParticleForceModel> forces_;
   double interval_ = 0;
+  // The particles as the pre-flow holds them (velocities zero): their drag's reaction on the
+  // fluid while the flow develops (ForceSettings::heldBedDrag).
+  std::optional<wire::ParticleData> held_;
 };
 
 }  // namespace armorflow::cfd_service

@@ -14,6 +14,9 @@ void declareForceConfig(armorflow::config::Schema& schema) {
   schema.boolean("drag.semi_implicit", d.semiImplicitDrag,
                  "the fluid sees the drag's reaction -beta (u - v) with beta u implicit (CFDEM's "
                  "Ksl): stable at any beta dt / (rho eps V); false = explicit (unstable above 2)");
+  schema.boolean("drag.held_bed", d.heldBedDrag,
+                 "in the pre-flow the fluid feels the drag of the particles held at rest, so the "
+                 "developed flow is the flow through the bed; false = the held bed is porosity only");
   schema.choice("interpolation", std::string(toString(d.interpolation)), {"centre", "trilinear"},
                 "fluid-to-particle interpolation and force distribution; must match the porosity "
                 "method: centre for 'centre', trilinear for 'exact'/smoothed methods");
@@ -57,6 +60,7 @@ ForceSettings readForceSettings(const armorflow::config::Config& c) {
   findDragLaw(s.dragLaw);  // a config read without schema validation still names the valid laws
   s.dragCorrectionFactor = c.number("drag.correction_factor");
   s.semiImplicitDrag = c.boolean("drag.semi_implicit");
+  s.heldBedDrag = c.boolean("drag.held_bed");
   try {
     s.interpolation = interpolationMethodFromString(c.string("interpolation"));
   } catch (const Error& e) {

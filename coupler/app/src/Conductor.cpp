@@ -136,6 +136,7 @@ class Group {
   std::unique_ptr<coupling::CheckpointStore> store_;
   double nextCheckpoint_ = 0;
   std::optional<CouplerState> resumeFrom_;
+  bool resendHeldBed_ = false;  // the first pre-flow step after a resume carries the particles
   std::optional<std::uint64_t> killAtStep_;  // test hook ARMORFLOW_TEST_KILL_AT_STEP
 };
 
@@ -314,7 +315,12 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
     if (!demState_) throw Error(ExitCode::Internal, "no DEM state to send to the CFD");
     toCfd.particles = std::move(*demState_);
     demState_.reset();
+  } else if (stage == Stage::PreFlow && resendHeldBed_ && demState_) {
+    // Resumed within a pre-flow: the CFD's held bed is not in its checkpoint, so it gets the
+    // particles again (a copy: the DEM returns no state during the pre-flow).
+    toCfd.particles = *demState_;
   }
+  resendHeldBed_ = false;
 
   auto demReply = [&](Message m) {
     auto* r = std::get_if<AdvanceReply>(&m.body);
@@ -702,6 +708,7 @@ RunSummary Group::run() {
     agreeTimeSteps();
     if (resumeFrom_) {
       apply(*resumeFrom_);
+      resendHeldBed_ = true;
     } else {
       // The DEM's initial state (held pre-flow request to the current time: nothing moves).
       dem_->send(Advance{Stage::PreFlow, t_, 0.0, true, {}, {}, {}, {}}, 0, t_);

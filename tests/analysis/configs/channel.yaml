@@ -28,6 +28,13 @@ coupling:
   max_relaxation_ratio: 0.01
   preflow: {max_time: 0.15, window: 0.05}
   one_way: {enabled: true, duration: 0.02}
+  # The pre-flow bed transparent (porosity only), as these cases were designed: with the held
+  # spheres' drag on the fluid (the default since the flume campaigns) the rough-bed case no
+  # longer tells roughness (0.059 +- 0.032 m for a truth of 0.056 m) from the drag laws, the stone
+  # density and rolling resistance - the held bed is a second near-bed resistance that slows the
+  # flow at the spheres before they move, as a rough bed does (docs/diagnosis.md).
+  forces:
+    drag: {held_bed: false}
   heartbeat_timeout: 10
   startup_timeout: 20
 dem:

@@ -25,6 +25,11 @@ struct ForceSettings {
   // equation (Xiao & Sun 2011, Commun. Comput. Phys. 9:297; CFDEMcoupling's Ksl): an explicit source is unstable once
   // beta dt / (rho eps V_cell) > 2, which a stone at low porosity reaches at 1.7 m/s.
   bool semiImplicitDrag = true;
+  // In the pre-flow the fluid feels the drag of the particles held at rest (v = 0), so the
+  // developed flow that the one-way stage imposes is the flow through the bed. Without it the
+  // held bed is porosity only: the flow passes through the layer unhindered, and a 1:3 flume
+  // layer got 4.7 times the two-way drag in the one-way stage (docs/flume.md).
+  bool heldBedDrag = true;
   InterpolationMethod interpolation = InterpolationMethod::Centre;
   // Porosity below this is raised to it for the force laws (and counted): the laws are not
   // meant for ε → 0 and the seed paper's model became unstable below ≈ 0.2.
