@@ -15,6 +15,7 @@
 #include "armorflow/cfd/PoissonSystem.hpp"
 #include "armorflow/cfd/PressureSolver.hpp"
 #include "armorflow/cfd/TurbulenceModel.hpp"
+#include "armorflow/common/BinaryIo.hpp"
 #include "armorflow/common/Error.hpp"
 
 namespace armorflow::cfd {
@@ -2062,26 +2063,17 @@ const GridSpec& FlowSolver::grid() const { return impl_->grid; }
 
 // ------------------------------------------------------------------------------- checkpoint
 namespace {
+using binary::put;
 template <class T>
-void put(std::ostream& o, const T& v) {
-  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
+void get(std::istream& in, T& v) {  // a short read leaves `in` failed: checked by the caller
+  (void)binary::read(in, v);
 }
-template <class T>
-void get(std::istream& in, T& v) {
-  in.read(reinterpret_cast<char*>(&v), sizeof(T));
-}
-void putVec(std::ostream& o, const std::vector<double>& v) {
-  put(o, static_cast<std::uint64_t>(v.size()));
-  o.write(reinterpret_cast<const char*>(v.data()),
-          static_cast<std::streamsize>(v.size() * sizeof(double)));
-}
+void putVec(std::ostream& o, const std::vector<double>& v) { binary::putDoubles(o, v); }
 void getVec(std::istream& in, std::vector<double>& v, const char* what) {
-  std::uint64_t n = 0;
-  get(in, n);
-  if (!in || n != v.size())
-    throw ioError(fmt() << "CFD checkpoint: field '" << what << "' has " << n
-                        << " values, expected " << v.size());
-  in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(double)));
+  const std::size_t expected = v.size();
+  if (!binary::readDoubles(in, v, expected) || v.size() != expected)
+    throw ioError(fmt() << "CFD checkpoint: field '" << what << "' is truncated or does not have "
+                        << expected << " values (this grid's)");
 }
 }  // namespace
 

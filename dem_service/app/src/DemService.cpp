@@ -11,6 +11,7 @@
 #include <type_traits>
 #include <unordered_map>
 
+#include "armorflow/common/BinaryIo.hpp"
 #include "armorflow/common/Config.hpp"
 #include "armorflow/common/Error.hpp"
 #include "armorflow/common/Hash.hpp"
@@ -386,27 +387,18 @@ OutputReply DemService::output(const OutputRequest& req) {
 // fluid loads of the last step (reported as fluid_force) and the frozen flow of a one-way stage.
 namespace {
 constexpr char kServiceMagic[8] = {'A', 'F', 'D', 'E', 'M', 'S', 'V', '2'};
-template <class T>
-void put(std::ostream& o, const T& v) {
-  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
+using binary::put;
+using binary::putDoubles;
 template <class T>
 T get(std::istream& in) {
   T v{};
-  in.read(reinterpret_cast<char*>(&v), sizeof(T));
-  if (!in) throw peerError("RestartRequest: the DEM service state is truncated");
+  if (!binary::read(in, v)) throw peerError("RestartRequest: the DEM service state is truncated");
   return v;
 }
-void putDoubles(std::ostream& o, const double* p, std::size_t n) {
-  put(o, static_cast<std::uint64_t>(n));
-  o.write(reinterpret_cast<const char*>(p), static_cast<std::streamsize>(n * sizeof(double)));
-}
 std::vector<double> getDoubles(std::istream& in) {
-  const auto n = get<std::uint64_t>(in);
-  if (n > (1ULL << 34)) throw peerError("RestartRequest: the DEM service state is malformed");
-  std::vector<double> v(n);
-  in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(double)));
-  if (!in) throw peerError("RestartRequest: the DEM service state is truncated");
+  std::vector<double> v;
+  if (!binary::readDoubles(in, v))
+    throw peerError("RestartRequest: the DEM service state is truncated or malformed");
   return v;
 }
 void putVec3s(std::ostream& o, const std::vector<Vec3>& v) {

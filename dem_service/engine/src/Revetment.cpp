@@ -12,6 +12,7 @@
 
 #include <unistd.h>
 
+#include "armorflow/common/BinaryIo.hpp"
 #include "armorflow/common/Error.hpp"
 #include "armorflow/common/Hash.hpp"
 #include "armorflow/common/Log.hpp"
@@ -264,14 +265,11 @@ namespace {
 constexpr char kCacheMagic[8] = {'A', 'F', 'R', 'E', 'V', 'C', 'A', 'C'};
 constexpr std::uint32_t kCacheVersion = 1;
 
+using binary::put;
 template <class T>
-void putRaw(std::ostream& o, const T& v) {
-  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-template <class T>
-T getRaw(std::istream& in) {
+T getRaw(std::istream& in) {  // a short read leaves `in` failed: checked after the fields
   T v{};
-  in.read(reinterpret_cast<char*>(&v), sizeof(T));
+  (void)binary::read(in, v);
   return v;
 }
 
@@ -325,12 +323,12 @@ bool readSettledCache(const std::string& path, Scene& scene, RevetmentReport& re
 void writeSettledCache(const std::string& path, const Scene& scene, const RevetmentReport& rep,
                        const Logger& log) {
   std::ostringstream o(std::ios::binary);
-  putRaw(o, static_cast<std::uint8_t>(rep.settled ? 1 : 0));
-  putRaw(o, rep.settleTime);
-  putRaw(o, static_cast<std::int64_t>(rep.settleSteps));
-  putRaw(o, rep.settleTimeStep);
-  putRaw(o, rep.maxSpeed);
-  putRaw(o, rep.kineticEnergy);
+  put(o, static_cast<std::uint8_t>(rep.settled ? 1 : 0));
+  put(o, rep.settleTime);
+  put(o, static_cast<std::int64_t>(rep.settleSteps));
+  put(o, rep.settleTimeStep);
+  put(o, rep.maxSpeed);
+  put(o, rep.kineticEnergy);
   scene.save(o);
   const std::string payload = o.str();
   std::error_code ec;
@@ -340,9 +338,9 @@ void writeSettledCache(const std::string& path, const Scene& scene, const Revetm
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
     f.write(kCacheMagic, 8);
-    putRaw(f, kCacheVersion);
-    putRaw(f, fnv1a64(payload));
-    putRaw(f, static_cast<std::uint64_t>(payload.size()));
+    put(f, kCacheVersion);
+    put(f, fnv1a64(payload));
+    put(f, static_cast<std::uint64_t>(payload.size()));
     f.write(payload.data(), static_cast<std::streamsize>(payload.size()));
     if (!f) {
       std::filesystem::remove(tmp, ec);

@@ -20,6 +20,7 @@
 #include <ostream>
 #include <string>
 
+#include "armorflow/common/BinaryIo.hpp"
 #include "armorflow/common/Error.hpp"
 #include "armorflow/dem/Scene.hpp"
 
@@ -30,12 +31,9 @@ constexpr char kMagic[8] = {'A', 'F', 'D', 'E', 'M', 'S', 'T', '\0'};
 constexpr std::uint32_t kVersion = 1;
 constexpr std::uint32_t kByteOrder = 0x01020304;
 
-template <class T>
-void put(std::ostream& o, const T& v) {
-  o.write(reinterpret_cast<const char*>(&v), sizeof(T));
-}
+using binary::put;
 void putVec(std::ostream& o, const Vec3& v) {
-  o.write(reinterpret_cast<const char*>(v.data()), 24);
+  for (int d = 0; d < 3; ++d) put(o, v[d]);
 }
 
 class Reader {
@@ -44,14 +42,12 @@ class Reader {
   template <class T>
   T get() {
     T v{};
-    in_.read(reinterpret_cast<char*>(&v), sizeof(T));
-    if (!in_) throw ioError("DEM state: file is truncated or unreadable");
+    if (!binary::read(in_, v)) throw ioError("DEM state: file is truncated or unreadable");
     return v;
   }
   Vec3 vec() {
     Vec3 v;
-    in_.read(reinterpret_cast<char*>(v.data()), 24);
-    if (!in_) throw ioError("DEM state: file is truncated or unreadable");
+    for (int d = 0; d < 3; ++d) v[d] = get<double>();
     return v;
   }
 
