@@ -29,7 +29,8 @@ TEST(LoadRamp, MonotoneWithZeroSlopeAtBothEnds) {
   // Slope pi/(2T) sin(pi t/T): 0 at both ends (no jump in the load rate), pi/(2T) in the middle.
   EXPECT_LT(halfCosineRamp(h, T) / h, 1e-5);
   EXPECT_LT((1.0 - halfCosineRamp(T - h, T)) / h, 1e-5);
-  EXPECT_NEAR((halfCosineRamp(T / 2 + h, T) - halfCosineRamp(T / 2 - h, T)) / (2 * h), M_PI / (2 * T), 1e-6);
+  EXPECT_NEAR((halfCosineRamp(T / 2 + h, T) - halfCosineRamp(T / 2 - h, T)) / (2 * h),
+              M_PI / (2 * T), 1e-6);
 }
 
 TEST(LoadRamp, NoDurationIsAStep) {

@@ -33,7 +33,9 @@ inline void putDoubles(std::ostream& o, const double* p, std::size_t n) {
   put(o, static_cast<std::uint64_t>(n));
   o.write(reinterpret_cast<const char*>(p), static_cast<std::streamsize>(n * sizeof(double)));
 }
-inline void putDoubles(std::ostream& o, const std::vector<double>& v) { putDoubles(o, v.data(), v.size()); }
+inline void putDoubles(std::ostream& o, const std::vector<double>& v) {
+  putDoubles(o, v.data(), v.size());
+}
 
 // Reads what putDoubles wrote. False when the stream is short or the count exceeds maxCount
 // (a damaged file must not make us allocate terabytes); v then holds what was read, if anything.
