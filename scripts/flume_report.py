@@ -279,6 +279,50 @@ def displacement(prev, cur):
     return common, disp, unmatched
 
 
+def loose_stones(run_dir, first_scan, dn50):
+    """Ids of stones that the revetment build left outside the armour layer (on the flume floor
+    beyond the layer's foot or beyond the reach), from the run's config.yaml (dem.revetment) and
+    the built layer (the first scan). A builder in the flume would not leave them there; they
+    roll with the first flow and would count as displaced revetment stones.
+
+    Outside: the centre lies less than a Dn50 above the floor and beyond x in [0, L], or farther
+    across than the layer's outer foot
+    y = r(x) toe_y + t / sin(alpha) (tan(alpha) = 1/slope, t the layer thickness, r(x) the ramp
+    factor of the section, 0 at a reach end and 1 past the ramp) by more than half a Dn50.
+    Returns (ids, description) or (None, reason) when the run is not a revetment scenario."""
+    cfg = os.path.join(run_dir, "config.yaml")
+    try:
+        import yaml
+        with open(cfg) as fh:
+            doc = yaml.safe_load(fh) or {}
+    except (OSError, ImportError, Exception) as e:  # noqa: BLE001 - any unreadable config
+        return None, f"no layer geometry ({cfg}: {e})"
+    dem = doc.get("dem") or {}
+    if dem.get("scenario") != "revetment":
+        return None, "not a revetment scenario"
+    r = dem.get("revetment") or {}
+    L = float(r.get("length", 1.0))
+    slope = float(r.get("slope", 1.0))
+    toe = float(r.get("toe_y", 0.60))
+    t = float(r.get("layer_thickness", 0.218))  # the defaults of dem/RevetmentSettings.hpp
+    up, down = float(r.get("ramp_upstream", 0.0)), float(r.get("ramp_downstream", 0.0))
+    x, y = first_scan["position"][:, 0], first_scan["position"][:, 1]
+    ramp = np.ones_like(x)
+    if up > 0:
+        ramp = np.minimum(ramp, np.clip(x / up, 0.0, 1.0))
+    if down > 0:
+        ramp = np.minimum(ramp, np.clip((L - x) / down, 0.0, 1.0))
+    foot = ramp * toe + t * np.sqrt(1.0 + slope * slope)  # t / sin(alpha)
+    floor = float((first_scan["ball_position"][:, 2] - first_scan["ball_radius"]).min())
+    on_floor = first_scan["position"][:, 2] < floor + dn50
+    out = on_floor & ((x < -0.5 * dn50) | (x > L + 0.5 * dn50) | (y > foot + 0.5 * dn50))
+    desc = (f"on the flume floor (centre < 1 Dn50 above it) and beyond the layer's outer foot "
+            f"(toe_y {toe:g} m x ramp + layer_thickness {t:g} m / sin(atan(1/{slope:g}))) or "
+            f"outside x in [0, {L:g}] m by > 0.5 Dn50, in the built layer (snapshot "
+            f"{first_scan['name']})")
+    return np.asarray(first_scan["id"], dtype=np.uint64)[out], desc
+
+
 def probe_stats(series, probes, t_start, t_end):
     """Mean and standard deviation of each probe's speed over the two-way coupling steps with
     t_start < t <= t_end, and the mean modelled turbulent kinetic energy k there (NaN without
@@ -498,6 +542,7 @@ def main(argv=None):
         return 1
 
     maps = [height_map(s["ball_position"], s["ball_radius"], x0, y0, dx, nx, ny) for s in scans]
+    loose, loose_desc = loose_stones(args.run_dir, scans[0], float(np.median(scans[0]["diameter"])))
     steps = []
     for k in range(1, len(scans)):
         prev, cur = scans[k - 1], scans[k]
@@ -505,12 +550,18 @@ def main(argv=None):
         dn50 = float(np.median(cur["diameter"]))
         mag = np.linalg.norm(disp, axis=1)
         counts = np.array([int((mag > th * dn50).sum()) for th in thresholds], dtype=np.int64)
+        in_layer = None
+        if loose is not None:
+            keep = ~np.isin(ids.astype(np.uint64), loose)
+            in_layer = np.array([int((mag[keep] > th * dn50).sum()) for th in thresholds],
+                                dtype=np.int64)
         ps = probe_stats(series, probes, prev["time"], cur["time"])
         steps.append({
             "k": k, "time": cur["time"], "prev_time": prev["time"], "snapshot": cur["name"],
             "prev_snapshot": prev["name"], "height_map": maps[k],
             "height_difference": height_difference(maps[k], maps[k - 1], floor),
             "ids": ids, "disp": disp, "unmatched": unmatched, "dn50": dn50, "counts": counts,
+            "counts_layer": in_layer,
             "probe_mean": None if ps is None else ps[0], "probe_std": None if ps is None else ps[1],
             "probe_samples": 0 if ps is None else ps[2],
             "probe_k": None if ps is None or np.all(np.isnan(ps[3])) else ps[3]})
@@ -537,6 +588,9 @@ def main(argv=None):
             write_ds(f, "initial/height_map", maps[0], "m", x0=x0, y0=y0, dx=dx,
                      snapshot=scans[0]["name"], time=scans[0]["time"],
                      layout="[ny, nx]; row j is y0 + j dx, column i is x0 + i dx; NaN: no stone")
+            if loose is not None:
+                write_ds(f, "loose_stones", loose, "1", meaning="ids of stones the build left "
+                         "outside the armour layer: " + loose_desc)
             for s in steps:
                 g = f.create_group(f"steps/{s['k']}")
                 g.attrs.update({"time": s["time"], "snapshot": s["snapshot"],
@@ -552,6 +606,11 @@ def main(argv=None):
                 write_ds(g, "displaced_counts", s["counts"], "1",
                          thresholds=np.array(thresholds), thresholds_unit="Dn50", dn50=s["dn50"],
                          meaning="stones with |displacement| > threshold x Dn50")
+                if s["counts_layer"] is not None:
+                    write_ds(g, "displaced_counts_layer", s["counts_layer"], "1",
+                             thresholds=np.array(thresholds), thresholds_unit="Dn50",
+                             dn50=s["dn50"], excluded=len(loose),
+                             meaning="as displaced_counts, without the loose_stones")
                 if s["probe_mean"] is not None:
                     write_ds(g, "probe_mean", s["probe_mean"], "m/s", samples=s["probe_samples"],
                              meaning="mean speed over the two-way stage of this flow step")
@@ -588,7 +647,11 @@ def main(argv=None):
     print(f"flume_report: {len(steps)} flow step(s), grid {nx} x {ny} at {dx * 1000:g} mm -> {out}")
     for s in steps:
         c = ", ".join(f">{t:g}Dn50: {n}" for t, n in zip(thresholds, s["counts"]))
-        print(f"  step {s['k']} (t = {s['time']:.4g} s): displaced {c}")
+        extra = ""
+        if s["counts_layer"] is not None and len(loose):
+            extra = (f"; without the {len(loose)} loose stone(s) the build left outside the layer: "
+                     + ", ".join(str(n) for n in s["counts_layer"]))
+        print(f"  step {s['k']} (t = {s['time']:.4g} s): displaced {c}{extra}")
     for p in written:
         print(f"  plot {p}")
     return 0

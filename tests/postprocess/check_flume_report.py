@@ -279,7 +279,28 @@ def main():
         okp = os.path.isfile(fp) and open(fp, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
         check(okp, f"plot {p} is a PNG")
 
-    # 6. errors: missing file, no snapshots
+    # 6. loose stones: without a config.yaml there is no layer geometry and no classification;
+    # with a revetment config whose layer ends at y = toe_y + t/sin(45 deg) = 0.01 + 0.1 sqrt(2)
+    # = 0.151 m (+ half a Dn50 = 0.206 m), stones 12 and 13 (y = 0.30 m, on the floor) lie
+    # outside it: the step-1 counts without them drop to [0, 0, 0] (13 was the one that moved).
+    with h5py.File(ana, "r") as f:
+        check("loose_stones" not in f and "displaced_counts_layer" not in f["steps/1"],
+              "no config.yaml: no loose_stones, no displaced_counts_layer")
+    with open(os.path.join(tmp, "config.yaml"), "w") as fh:
+        fh.write("dem:\n  scenario: revetment\n  revetment: {length: 1.0, slope: 1.0, toe_y: 0.01, "
+                 "layer_thickness: 0.1}\n")
+    r = run([tmp, "--grid", str(DX), "--thresholds", "0.25,0.5,1.0", "--floor", "0", "--no-plots"])
+    check(r.returncode == 0 and "without the 2 loose stone(s)" in r.stdout,
+          f"with a revetment config.yaml: exit 0, 2 loose stones named ({r.stdout.strip()[-160:]})")
+    with h5py.File(ana, "r") as f:
+        loose = sorted(int(i) for i in f["loose_stones"][()]) if "loose_stones" in f else None
+        check(loose == [12, 13] and f["loose_stones"].attrs["unit"] in ("1", b"1"),
+              f"loose_stones {loose} == [12, 13], unit 1")
+        cl = f["steps/1/displaced_counts_layer"][()] if "displaced_counts_layer" in f["steps/1"] else None
+        check(cl is not None and list(cl) == [0, 0, 0] and list(f["steps/1/displaced_counts"][()]) == [1, 1, 0],
+              f"step 1 counts without them {None if cl is None else list(cl)} == [0, 0, 0], all stones [1, 1, 0]")
+
+    # 7. errors: missing file, no snapshots
     empty = tempfile.mkdtemp(prefix="flume-report-empty-")
     r = run([empty])
     check(r.returncode == 2 and "results.h5" in r.stderr, f"missing results.h5: exit 2, named ({r.stderr.strip()})")

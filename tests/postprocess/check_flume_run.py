@@ -106,6 +106,16 @@ for k in steps:
     mag = np.linalg.norm(disp, axis=1)
     expect = [int((mag > t * dn50).sum()) for t in thr]
     check(list(cnt[()]) == expect, f"step {k}: counts {list(cnt[()])} = {expect}")
+    # The counts without the stones the build left outside the layer (a revetment run has both).
+    check("loose_stones" in ana and "displaced_counts_layer" in g
+          and unit(g["displaced_counts_layer"]) == "1",
+          f"step {k}: loose_stones and displaced_counts_layer (unit 1) present")
+    if "loose_stones" in ana and "displaced_counts_layer" in g:
+        keep = ~np.isin(ids, ana["loose_stones"][()])
+        expect_layer = [int((mag[keep] > t * dn50).sum()) for t in thr]
+        check(list(g["displaced_counts_layer"][()]) == expect_layer,
+              f"step {k}: counts without the {int((~keep).sum())} loose stone(s) "
+              f"{list(g['displaced_counts_layer'][()])} = {expect_layer}")
     moved_total = max(moved_total, float(mag.max()))
     # 3. probe statistics over this step's two-way stage
     t_prev, t_end = old["time"], new["time"]
