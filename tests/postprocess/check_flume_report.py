@@ -300,7 +300,21 @@ def main():
         check(cl is not None and list(cl) == [0, 0, 0] and list(f["steps/1/displaced_counts"][()]) == [1, 1, 0],
               f"step 1 counts without them {None if cl is None else list(cl)} == [0, 0, 0], all stones [1, 1, 0]")
 
-    # 7. errors: missing file, no snapshots
+    # 7. scripts/flume_compare.py on that analysis: percentages of the layer's stones (4 - 2 loose)
+    cmp_script = os.path.join(os.path.dirname(SCRIPT), "flume_compare.py")
+    out_png = os.path.join(tmp, "compare.png")
+    r = subprocess.run(["/usr/bin/python3", cmp_script, out_png, tmp + "=synthetic",
+                        "--velocities", "1.0,1.4"], capture_output=True, text=True)
+    check(r.returncode == 0 and os.path.isfile(out_png)
+          and open(out_png, "rb").read(8) == b"\x89PNG\r\n\x1a\n", f"flume_compare writes a PNG ({r.stderr.strip()})")
+    rows = open(os.path.join(tmp, "compare.csv")).read().split("\n")[1:]
+    want = [f"{tmp},synthetic,{k},{v},{t},0,2,0.0" for k, v in ((1, 1.0), (2, 1.4)) for t in (0.25, 0.5, 1.0)]
+    check(sorted(x for x in rows if x) == sorted(want), f"flume_compare CSV rows {rows[:2]}... = {want[:2]}...")
+    r = subprocess.run(["/usr/bin/python3", cmp_script, out_png, os.path.join(tmp, "nothing")],
+                       capture_output=True, text=True)
+    check(r.returncode == 2 and "analysis.h5: missing" in r.stderr, f"flume_compare without analysis.h5: exit 2 ({r.stderr.strip()})")
+
+    # 8. errors: missing file, no snapshots
     empty = tempfile.mkdtemp(prefix="flume-report-empty-")
     r = run([empty])
     check(r.returncode == 2 and "results.h5" in r.stderr, f"missing results.h5: exit 2, named ({r.stderr.strip()})")
