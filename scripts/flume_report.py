@@ -295,7 +295,7 @@ def loose_stones(run_dir, first_scan, dn50):
         import yaml
         with open(cfg) as fh:
             doc = yaml.safe_load(fh) or {}
-    except (OSError, ImportError, Exception) as e:  # noqa: BLE001 - any unreadable config
+    except Exception as e:  # noqa: BLE001 - a missing, unreadable or malformed config
         return None, f"no layer geometry ({cfg}: {e})"
     dem = doc.get("dem") or {}
     if dem.get("scenario") != "revetment":
