@@ -69,7 +69,7 @@ coupling:
       walls:
         - {point: [0, 0, 0], normal: [0, 0, 1]}
         - {point: [0, 1.47, 0], normal: [0, -1, 0]}
-    turbulent_dispersion: {enabled: true, correlation_time: 0.02, seed: 99}
+    turbulent_dispersion: {enabled: true, correlation_time: 0.02, seed: 99, admittance: vickery}
 )",
                                              "flume.yaml");
   cfg::validateOrThrow(doc, schema);
@@ -85,6 +85,9 @@ coupling:
   EXPECT_EQ(s.wallCorrection.walls[1].normal, Vec3(0, -1, 0));
   EXPECT_DOUBLE_EQ(s.turbulentDispersion.correlationTime, 0.02);
   EXPECT_EQ(s.turbulentDispersion.seed, 99u);
+  EXPECT_EQ(s.turbulentDispersion.admittance, "vickery");
+  EXPECT_TRUE(usesTurbulentAdmittance(s));
+  EXPECT_FALSE(usesTurbulentAdmittance(ForceSettings{}));
 }
 
 TEST(ForceConfig, UnknownDragLawListsValidNames) {
@@ -109,6 +112,11 @@ TEST(ForceConfig, OutOfRangeValuesNameKeyAndValue) {
   EXPECT_NE(typo.find("did you mean 'lift'"), std::string::npos) << typo;
   const std::string interp = refusal("coupling:\n  forces:\n    interpolation: cubic\n", schema);
   EXPECT_NE(interp.find("centre, trilinear"), std::string::npos) << interp;
+  const std::string adm =
+      refusal("coupling:\n  forces:\n    turbulent_dispersion: {admittance: davenport}\n", schema);
+  EXPECT_NE(adm.find("coupling.forces.turbulent_dispersion.admittance"), std::string::npos) << adm;
+  EXPECT_NE(adm.find("davenport"), std::string::npos) << adm;
+  EXPECT_NE(adm.find("none, vickery"), std::string::npos) << adm;
 }
 
 TEST(ForceConfig, ProgrammaticSettingsAreValidated) {
@@ -127,4 +135,14 @@ TEST(ForceConfig, ProgrammaticSettingsAreValidated) {
   s = ForceSettings{};
   s.wallCorrection.walls.push_back({Vec3::Zero(), Vec3::Zero()});
   EXPECT_THROW(validateForceSettings(s), Error);
+  s = ForceSettings{};
+  s.turbulentDispersion.admittance = "davenport";
+  try {
+    validateForceSettings(s);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'turbulent_dispersion.admittance' = 'davenport': expected one of none, vickery"),
+              std::string::npos)
+        << e.what();
+  }
 }

@@ -159,6 +159,64 @@ TEST(Turbulence, OrnsteinUhlenbeckKeepsUnitVarianceAndCorrelation) {
   EXPECT_NEAR(corr / n, a, 0.02);
 }
 
+TEST(Turbulence, LengthScaleOfKEpsilon) {
+  // L = C_mu^{3/4} k^{3/2} / eps: k = 0.04 m²/s², eps = 0.01 m²/s³ → 0.09^0.75 · 0.008 / 0.01
+  // = 0.13145 m (tol 1e-12 relative); no dissipation → unbounded; no k → 0.
+  EXPECT_NEAR(turbulentLengthScale(0.04, 0.01), std::pow(0.09, 0.75) * 0.8, 1e-12);
+  EXPECT_TRUE(std::isinf(turbulentLengthScale(0.04, 0.0)));
+  EXPECT_EQ(turbulentLengthScale(0.0, 0.01), 0.0);
+}
+
+namespace {
+// R(x) = ∫ χ² S df by an independent route: f = t / (1 − t) maps (0, 1) onto (0, ∞), Simpson's
+// rule in t with 400 000 intervals (the integrand vanishes at both ends).
+double admittanceByMappedQuadrature(double x) {
+  const auto g = [x](double t) {
+    if (t <= 0.0 || t >= 1.0) return 0.0;
+    const double f = t / (1.0 - t), dfdt = 1.0 / ((1.0 - t) * (1.0 - t));
+    const double chi = 1.0 / (1.0 + std::pow(2.0 * x * f, 4.0 / 3.0));
+    return 4.0 / std::pow(1.0 + 70.8 * f * f, 5.0 / 6.0) * chi * chi * dfdt;
+  };
+  const int n = 400000;
+  const double h = 1.0 / n;
+  double sum = 0.0;
+  for (int i = 1; i < n; ++i) sum += (i % 2 == 1 ? 4.0 : 2.0) * g(i * h);
+  // ∫ S df in closed form: 4/√70.8 · B(1/2, 1/3)/2 (= 0.99986 with ESDU's rounded 70.8).
+  return sum * h / 3.0 / (4.0 / std::sqrt(70.8) * 0.5 * std::beta(0.5, 1.0 / 3.0));
+}
+}  // namespace
+
+TEST(Turbulence, AdmittanceVarianceFactorLimits) {
+  // Small body: the whole von Kármán spectrum loads it, R → 1, less the inertial range beyond f = 1/(2x), where
+  // S ∝ f^{-5/3}: 1 − R ∝ x^{2/3} (ratio over a decade 10^{2/3}, tol 2 %; R(1e-6) within 1e-4
+  // of 1). Large body: R → 2 · (3/4) B(3/4, 5/4) / x = 1.6661/x (∫ (1 + u^{4/3})^{-2} du =
+  // (3/4) B(3/4, 5/4); tol 1e-3 relative at x = 1e4, 1e7).
+  EXPECT_NEAR(admittanceVarianceFactor(1e-6), 1.0, 1e-4);
+  EXPECT_EQ(admittanceVarianceFactor(0.0), 1.0);
+  EXPECT_NEAR((1 - admittanceVarianceFactor(1e-3)) / (1 - admittanceVarianceFactor(1e-4)) /
+                  std::pow(10.0, 2.0 / 3.0),
+              1.0, 0.02);
+  const double c = 1.5 * std::beta(0.75, 1.25);
+  EXPECT_NEAR(c, 1.66608, 1e-5);
+  for (double x : {1e4, 1e7}) EXPECT_NEAR(admittanceVarianceFactor(x) * x / c, 1.0, 1e-3) << x;
+  // Monotonic decrease over the table and beyond.
+  double last = 1.0 + 1e-12;
+  for (double lx = -5.0; lx <= 6.0; lx += 0.01) {
+    const double r = admittanceVarianceFactor(std::pow(10.0, lx));
+    EXPECT_LT(r, last) << lx;
+    last = r;
+  }
+}
+
+TEST(Turbulence, AdmittanceVarianceFactorMatchesAnIndependentQuadrature) {
+  // Table (log–log interpolation) against the mapped quadrature, tol 2e-4 relative, at stone
+  // sizes from a tenth of the eddy size (above a bed) to 25 eddy sizes (pore-scale turbulence).
+  for (double x : {0.1, 0.3, 1.0, 2.0, 5.0, 25.0}) {
+    const double ref = admittanceByMappedQuadrature(x);
+    EXPECT_NEAR(admittanceVarianceFactor(x) / ref, 1.0, 2e-4) << x << ": reference " << ref;
+  }
+}
+
 TEST(RotationalDrag, StokesTorque) {
   // T = −8 π μ a³ Ω in a fluid at rest (Happel & Brenner), a = d/2.
   const double d = 2e-3, omega = 5.0;

@@ -391,6 +391,53 @@ TEST(ForceModel, TurbulentFluctuationStatistics) {
   }
 }
 
+TEST(ForceModel, TurbulentFluctuationFilteredByAdmittance) {
+  // As above with admittance = vickery: k = 1.5 m²/s², ε chosen so that L = C_mu^{3/4} k^{3/2}/ε
+  // = 0.05 m; spheres of d = 0.1 m: x = √(π/4) d / L = 1.772, so the variance per component is
+  // R(1.772) (tol 8 % relative ≈ 4 standard errors of 3000 samples).
+  ForceSettings s;
+  s.dragLaw = "stokes";
+  s.turbulentDispersion.enabled = true;
+  s.turbulentDispersion.admittance = "vickery";
+  ParticleForceModel model(s);
+  FlowField flow = quiescent();
+  flow.k.assign(flow.grid.cellCount(), 1.5);
+  const double L = 0.05, eps = std::pow(0.09, 0.75) * std::pow(1.5, 1.5) / L;
+  flow.epsilon.assign(flow.grid.cellCount(), eps);
+  std::vector<ParticleState> p;
+  for (std::uint64_t i = 0; i < 3000; ++i) p.push_back(sphere(i, Vec3(1, 1, 1), 0.1));
+  std::vector<ParticleForce> f;
+  model.compute(flow, p, 0.0, 1e-3, f);
+  const double R = admittanceVarianceFactor(std::sqrt(kPi / 4) * 0.1 / L);
+  EXPECT_GT(R, 0.2);
+  EXPECT_LT(R, 0.8);
+  Vec3 var = Vec3::Zero();
+  for (const auto& x : f) {
+    const Vec3 u = x.turbulent / x.dragCoefficient;
+    var += u.cwiseProduct(u) / 3000.0;
+  }
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(var[c] / R, 1.0, 0.08);
+}
+
+TEST(ForceModel, AdmittanceWithoutDissipationFieldIsRefused) {
+  ForceSettings s;
+  s.turbulentDispersion.enabled = true;
+  s.turbulentDispersion.admittance = "vickery";
+  ParticleForceModel model(s);
+  FlowField flow = quiescent();
+  flow.k.assign(flow.grid.cellCount(), 1.5);
+  std::vector<ParticleState> p{sphere(1, Vec3(1, 1, 1), 0.1)};
+  std::vector<ParticleForce> f;
+  try {
+    model.compute(flow, p, 0.0, 1e-3, f);
+    FAIL() << "expected a refusal";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("turbulent_dispersion.admittance = vickery"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("epsilon"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ForceModel, WallCorrectionMultipliesStokesDrag) {
   // Sphere at h = 2a above the wall z = 0, fluid moving along x and towards the wall:
   // drag_x = λ∥ β w_x, drag_z = λ⊥ β w_z (tol 1e-12 relative).

@@ -40,6 +40,9 @@ const std::vector<BadCase>& cases() {
       {"output.interval=abc", {"output.interval", "not a number"}},
       {"services.cfd.solver=openfoam", {"services.cfd.solver", "one of: armorflow, external"}},
       {"cfd.probes=[{name: p, position: [1, 2]}]", {"cfd.probes[0].position", "3 numbers"}},
+      {"coupling.forces.turbulent_dispersion={enabled: true, admittance: vickery}",
+       {"coupling.forces.turbulent_dispersion.admittance", "'vickery'", "cfd.turbulence.model = 'laminar'",
+        "expected k-epsilon"}},
   };
   return c;
 }
@@ -62,7 +65,7 @@ TEST_P(BadConfig, IsRefusedBeforeAnyLaunchWithTheRightMessage) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/run")) << "the run directory was created";
 }
 
-INSTANTIATE_TEST_SUITE_P(AllCases, BadConfig, ::testing::Range<std::size_t>(0, 23));
+INSTANTIATE_TEST_SUITE_P(AllCases, BadConfig, ::testing::Range<std::size_t>(0, 24));
 
 TEST(BadConfigFile, NamesTheLineOfTheBadValue) {
   const std::string dir = tempDir("badline");

@@ -86,6 +86,37 @@ TEST(Codec, AdvanceLoadFactorTravelsOnlyWhenSet) {
   EXPECT_FALSE(std::get<Advance>(roundTrip(m).body).loadFactor);
 }
 
+// The developed flow of the one-way stage: k and epsilon are optional cell arrays, exact when
+// sent, empty when not.
+TEST(Codec, FrozenFlowCarriesOptionalKAndEpsilon) {
+  const std::size_t n = grid().cellCount();
+  FlowFieldData f;
+  f.velocity.assign(n, Vec3(1.1, 0, -0.1));
+  f.pressure.assign(n, 12.5);
+  f.pressureGradient.assign(n, Vec3(-3, 0, 0));
+  f.porosity.assign(n, 0.45);
+  f.k.assign(n, 0.0123);
+  for (std::size_t i = 0; i < n; ++i) f.epsilon.push_back(1e-3 * static_cast<double>(i + 1));
+  Message m;
+  AdvanceReply r;
+  r.stage = Stage::OneWay;
+  r.flow = f;
+  m.body = r;
+  DecodeContext ctx;
+  ctx.grid = grid();
+  const auto back = std::get<AdvanceReply>(roundTrip(m, ctx).body);
+  ASSERT_TRUE(back.flow);
+  EXPECT_EQ(back.flow->k, f.k);
+  EXPECT_EQ(back.flow->epsilon, f.epsilon);
+  EXPECT_EQ(back.flow->porosity, f.porosity);
+  f.k.clear();
+  f.epsilon.clear();
+  std::get<AdvanceReply>(m.body).flow = f;
+  const auto bare = std::get<AdvanceReply>(roundTrip(m, ctx).body);
+  EXPECT_TRUE(bare.flow->k.empty());
+  EXPECT_TRUE(bare.flow->epsilon.empty());
+}
+
 TEST(Codec, LargeArraysTravelAsRawFramesWithoutPerElementOverhead) {
   Message m;
   m.body = AdvanceReply{};

@@ -45,6 +45,10 @@ SetupReply CfdService::setup(const RunSetup& s) {
   fluid::declareForceConfig(fs);
   config::validateOrThrow(forceDoc, fs);
   forces_ = std::make_unique<fluid::ParticleForceModel>(fluid::readForceSettings(config::Config(forceDoc, fs)));
+  if (fluid::usesTurbulentAdmittance(forces_->settings()) && !solver_->hasTurbulentDissipation())
+    throw configError("key 'coupling.forces.turbulent_dispersion.admittance' = 'vickery' needs the "
+                      "dissipation rate of k-epsilon turbulence, but cfd.turbulence.model is '" +
+                      settings.turbulenceModel + "' (expected k-epsilon, or admittance: none)");
 
   SetupReply r;
   solver_->setInletVelocity(s.maxInletVelocity);  // the stable step at the fastest flow step
@@ -77,6 +81,7 @@ fluid::FlowField CfdService::flowField() const {
   f.pressureGradient = solver_->pressureGradient();
   f.porosity = solver_->porosity();
   f.k = solver_->turbulentKineticEnergy();
+  if (solver_->hasTurbulentDissipation()) f.epsilon = solver_->turbulentDissipation();
   // Solid (blocked) cells have porosity 0 in the solver; particles there see the clamped value.
   return f;
 }
@@ -162,7 +167,7 @@ AdvanceReply CfdService::advance(const Advance& a, const Header&) {
       held_.reset();
       if (a.newStage) {
         const auto f = flowField();
-        r.flow = FlowFieldData{f.velocity, f.pressure, f.pressureGradient, f.porosity, f.k};
+        r.flow = FlowFieldData{f.velocity, f.pressure, f.pressureGradient, f.porosity, f.k, f.epsilon};
       }
       solver_->setTime(a.targetTime);
       break;
@@ -206,6 +211,8 @@ OutputReply CfdService::output(const OutputRequest& req) {
   r.arrays.push_back({"pressure", "Pa (dynamic, p - rho g.x)", "cell", {n}, solver_->pressure(), {}});
   r.arrays.push_back({"porosity", "1", "cell", {n}, solver_->porosity(), {}});
   r.arrays.push_back({"k", "m^2/s^2", "cell", {n}, solver_->turbulentKineticEnergy(), {}});
+  if (solver_->hasTurbulentDissipation())
+    r.arrays.push_back({"epsilon", "m^2/s^3", "cell", {n}, solver_->turbulentDissipation(), {}});
   std::vector<double> mask;
   for (auto m : solver_->solidMask()) mask.push_back(m);
   r.arrays.push_back({"solid", "1 (1 = blocked cell)", "cell", {n}, mask, {}});

@@ -2033,6 +2033,8 @@ double FlowSolver::pressureAt(const Vec3& x) const { return impl_->interpCell(im
 double FlowSolver::turbulentKineticEnergyAt(const Vec3& x) const {
   return impl_->interpCell(impl_->kTurb, x);
 }
+bool FlowSolver::hasTurbulentDissipation() const { return impl_->keps; }
+
 bool FlowSolver::hasTurbulentKineticEnergy() const {
   return impl_->set.turbulenceModel != "laminar";
 }

@@ -50,6 +50,11 @@ void declareForceConfig(armorflow::config::Schema& schema) {
                 1e-6, 1e3, "s", "Lagrangian correlation time T_L of u'");
   schema.integer("turbulent_dispersion.seed", static_cast<long>(d.turbulentDispersion.seed), 0,
                  4611686018427387904L, "seed of the counter-based generator of u'");
+  schema.choice("turbulent_dispersion.admittance", d.turbulentDispersion.admittance,
+                {"none", "vickery"},
+                "share of sqrt(2k/3) that loads a particle: none = all; vickery = scaled by "
+                "sqrt(R(sqrt(A)/L)), L = C_mu^0.75 k^1.5/eps, so eddies smaller than the stone "
+                "average out (needs k-epsilon)");
   schema.boolean("rotational_drag.enabled", d.rotationalDrag.enabled,
                  "Stokes rotational drag torque pi mu d^3 (omega/2 - Omega_p)");
 }
@@ -86,6 +91,7 @@ ForceSettings readForceSettings(const armorflow::config::Config& c) {
   s.turbulentDispersion.enabled = c.boolean("turbulent_dispersion.enabled");
   s.turbulentDispersion.correlationTime = c.number("turbulent_dispersion.correlation_time");
   s.turbulentDispersion.seed = static_cast<std::uint64_t>(c.integer("turbulent_dispersion.seed"));
+  s.turbulentDispersion.admittance = c.string("turbulent_dispersion.admittance");
   s.rotationalDrag.enabled = c.boolean("rotational_drag.enabled");
   validateForceSettings(s);
   return s;

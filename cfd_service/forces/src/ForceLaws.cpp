@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <limits>
 #include <numbers>
+#include <vector>
 
 #include <Eigen/Geometry>  // cross product
 
@@ -106,6 +108,65 @@ double brennerNormalFactor(double distanceOverRadius) {
 }
 
 double turbulentVelocityScale(double k) { return std::sqrt(2.0 / 3.0 * std::max(k, 0.0)); }
+
+double turbulentLengthScale(double k, double epsilon, double cmu) {
+  if (!(k > 0.0)) return 0.0;
+  if (!(epsilon > 0.0)) return std::numeric_limits<double>::infinity();
+  return std::pow(cmu, 0.75) * std::pow(k, 1.5) / epsilon;
+}
+
+namespace {
+// R(x) by Simpson's rule in ln f on [1e-9 / max(1, x), 1e9]: the truncated tails are < 2e-7.
+double admittanceQuadrature(double x) {
+  const auto integrand = [x](double lnf) {
+    const double f = std::exp(lnf);
+    const double spectrum = 4.0 / std::pow(1.0 + 70.8 * f * f, 5.0 / 6.0);
+    const double chi = 1.0 / (1.0 + std::pow(2.0 * x * f, 4.0 / 3.0));
+    return f * spectrum * chi * chi;  // d f = f d ln f
+  };
+  // Both factors have their knees near f = 1/8.4 and f = 1/(2x); the interval covers both by
+  // many decades on either side.
+  const double lo = std::log(1e-9 / std::max(1.0, x)), hi = std::log(1e9);
+  const int n = 3000;  // even; h ≈ 0.018 in ln f
+  const double h = (hi - lo) / n;
+  double sum = integrand(lo) + integrand(hi);
+  for (int i = 1; i < n; ++i) sum += (i % 2 == 1 ? 4.0 : 2.0) * integrand(lo + i * h);
+  // ESDU's rounded 70.8 leaves ∫ S df = 4/√70.8 · B(1/2, 1/3)/2 = 0.99986: R is the fraction of
+  // that, so R(0) = 1 exactly.
+  const double spectrumIntegral = 4.0 / std::sqrt(70.8) * 0.5 * std::beta(0.5, 1.0 / 3.0);
+  return sum * h / 3.0 / spectrumIntegral;
+}
+
+struct AdmittanceTable {
+  static constexpr double lnLo = -9.210340371976182;  // ln 1e-4
+  static constexpr double lnHi = 11.512925464970229;  // ln 1e5
+  static constexpr int nodes = 541;                    // 26 per decade
+  std::vector<double> lnR;
+  AdmittanceTable() : lnR(nodes) {
+    for (int i = 0; i < nodes; ++i)
+      lnR[static_cast<std::size_t>(i)] =
+          std::log(admittanceQuadrature(std::exp(lnLo + (lnHi - lnLo) * i / (nodes - 1))));
+  }
+};
+}  // namespace
+
+double admittanceVarianceFactor(double x) {
+  if (!(x > 0.0)) return 1.0;
+  static const AdmittanceTable table;  // thread-safe one-time initialisation
+  const double lnx = std::log(x);
+  const auto& t = table.lnR;
+  if (lnx <= AdmittanceTable::lnLo)  // 1 − R ~ c x^{2/3} (the inertial range's share) below it
+    return 1.0 - (1.0 - std::exp(t.front())) * std::exp(2.0 / 3.0 * (lnx - AdmittanceTable::lnLo));
+  if (lnx >= AdmittanceTable::lnHi)  // R ~ c / x beyond the table
+    return std::exp(t.back() - (lnx - AdmittanceTable::lnHi));
+  const double u = (lnx - AdmittanceTable::lnLo) / (AdmittanceTable::lnHi - AdmittanceTable::lnLo) *
+                   (AdmittanceTable::nodes - 1);
+  const auto i = std::min(static_cast<std::size_t>(u), t.size() - 2);
+  const double w = u - static_cast<double>(i);
+  return std::exp((1.0 - w) * t[i] + w * t[i + 1]);
+}
+
+double sphereFrontalSize(double diameter) { return std::sqrt(kPi / 4.0) * diameter; }
 
 Vec3 standardNormal3(std::uint64_t seed, std::uint64_t id, std::uint64_t draw) {
   const std::uint64_t base = splitMix64(splitMix64(splitMix64(seed) ^ id) ^ draw);

@@ -41,6 +41,14 @@ void validateForceSettings(const ForceSettings& s) {
               std::isfinite(s.turbulentDispersion.correlationTime),
           "turbulent_dispersion.correlation_time", s.turbulentDispersion.correlationTime,
           "a finite time > 0 s");
+  const auto& a = s.turbulentDispersion.admittance;
+  if (a != "none" && a != "vickery")
+    throw configError(fmt() << "force settings: 'turbulent_dispersion.admittance' = '" << a
+                            << "': expected one of none, vickery");
+}
+
+bool usesTurbulentAdmittance(const ForceSettings& s) {
+  return s.turbulentDispersion.enabled && s.turbulentDispersion.admittance == "vickery";
 }
 
 }  // namespace armorflow::fluid

@@ -62,7 +62,12 @@ void applyTurbulentDispersion(ForceContext& ctx, ParticleMemory& memory, Particl
   }
   memory.current.turbulentZ = z;
   memory.current.turbulentDraws = draws;
-  const Vec3 uPrime = turbulentVelocityScale(ctx.fluid.k) * z;
+  double sigma = turbulentVelocityScale(ctx.fluid.k);
+  if (s.admittance == "vickery" && sigma > 0.0) {
+    const double length = turbulentLengthScale(ctx.fluid.k, ctx.fluid.epsilon);
+    sigma *= std::sqrt(admittanceVarianceFactor(sphereFrontalSize(ctx.particle.diameter) / length));
+  }
+  const Vec3 uPrime = sigma * z;
   out.turbulent = ctx.drag(ctx.relVel + uPrime) - out.drag;
 }
 

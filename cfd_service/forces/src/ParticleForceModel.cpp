@@ -106,6 +106,7 @@ void ParticleForceModel::compute(const FlowField& flow, const std::vector<Partic
   checkSize(flow.pressureGradient, cells, "pressureGradient", true);
   checkSize(flow.porosity, cells, "porosity", true);
   checkSize(flow.k, cells, "k", true);
+  checkSize(flow.epsilon, cells, "epsilon", true);
   checkSize(flow.velocityOld, cells, "velocityOld", true);
 
   const auto& S = settings_;
@@ -127,6 +128,11 @@ void ParticleForceModel::compute(const FlowField& flow, const std::vector<Partic
         cellMaterialAcceleration(grid, flow.velocity, flow.velocityOld, flow.dtOld);
   if (S.turbulentDispersion.enabled && flow.k.empty())
     log_.warning("turbulent_dispersion is on but the flow field has no k: u' = 0");
+  if (usesTurbulentAdmittance(S) && flow.epsilon.empty())
+    throw configError(
+        "turbulent_dispersion.admittance = vickery needs the turbulence dissipation rate epsilon "
+        "in the flow field, and this one has none (expected a k-epsilon flow: "
+        "cfd.turbulence.model = k-epsilon)");
 
   ++stamp_;
   stats_ = ForceModelStats{};
@@ -185,6 +191,10 @@ void ParticleForceModel::compute(const FlowField& flow, const std::vector<Partic
     if (!flow.k.empty()) {
       fluid.k = interpolate(*stencil, flow.k);
       checkFinite(fluid.k, p.id, "turbulent kinetic energy k", time);
+    }
+    if (!flow.epsilon.empty()) {
+      fluid.epsilon = interpolate(*stencil, flow.epsilon);
+      checkFinite(fluid.epsilon, p.id, "turbulence dissipation rate epsilon", time);
     }
 
     // ---- per-particle state: decide what "previous" is

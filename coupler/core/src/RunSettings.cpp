@@ -207,6 +207,15 @@ RunSettings readValidated(const config::Document& doc, const config::Schema& sch
     throw configError(fmt() << c.where("coupling.one_way.ramp") << ": key 'coupling.one_way.ramp' = "
                             << r.oneWayRamp << " s: expected at most coupling.one_way.duration = "
                             << r.oneWayDuration << " s (the ramp runs within the stage)");
+  // The admittance-filtered fluctuation drag needs ε; ArmorFlow's CFD has it with k-epsilon only
+  // (an external CFD is checked by the force model when its flow field arrives).
+  if (cfdSolver == "armorflow" && c.boolean("coupling.forces.turbulent_dispersion.enabled") &&
+      c.string("coupling.forces.turbulent_dispersion.admittance") == "vickery" &&
+      c.string("cfd.turbulence.model") != "k-epsilon")
+    throw configError(c.where("coupling.forces.turbulent_dispersion.admittance") +
+                      ": key 'coupling.forces.turbulent_dispersion.admittance' = 'vickery' needs "
+                      "the k-epsilon dissipation rate, but cfd.turbulence.model = '" +
+                      c.string("cfd.turbulence.model") + "'; expected k-epsilon or admittance: none");
   r.scheme = c.string("coupling.scheme");
   r.rules.requestedInterval = c.number("coupling.interval");
   r.rules.maxRelaxationRatio = c.number("coupling.max_relaxation_ratio");

@@ -127,6 +127,7 @@ void writeFlow(Writer& w, const FlowFieldData& f) {
   w.vec3("flow_pressure_gradient", f.pressureGradient, "Pa/m", "cell");
   w.scalars("flow_porosity", f.porosity, "1", "cell");
   if (!f.k.empty()) w.scalars("flow_k", f.k, "m^2/s^2", "cell");
+  if (!f.epsilon.empty()) w.scalars("flow_epsilon", f.epsilon, "m^2/s^3", "cell");
 }
 void writeProbes(Writer& w, const ProbeData& p) {
   w.vec3("probe_velocity", p.velocity, "m/s", "probe");
@@ -340,6 +341,7 @@ FlowFieldData readFlow(Reader& r) {
   f.pressureGradient = r.vec3("flow_pressure_gradient", n, true);
   f.porosity = r.doubles("flow_porosity", 1, n, true);
   if (r.has("flow_k")) f.k = r.doubles("flow_k", 1, n, true);
+  if (r.has("flow_epsilon")) f.epsilon = r.doubles("flow_epsilon", 1, n, true);
   return f;
 }
 ProbeData readProbes(Reader& r) {

@@ -251,6 +251,7 @@ AdvanceReply DemService::advance(const Advance& a, const Header&) {
         f.pressureGradient = a.flow->pressureGradient;
         f.porosity = a.flow->porosity;
         f.k = a.flow->k;
+        f.epsilon = a.flow->epsilon;
         frozen_ = std::move(f);
       }
       if (!frozen_) throw peerError("one-way Advance without a flow field (none was sent at the stage start)");
@@ -382,11 +383,14 @@ OutputReply DemService::output(const OutputRequest& req) {
   return r;
 }
 
-// State of the service (format armorflow-dem-state-2): the DEM model's state (Scene::save), the
+// State of the service (format armorflow-dem-state-3): the DEM model's state (Scene::save), the
 // force model's per-particle memory, then what the service itself holds between steps: the
-// fluid loads of the last step (reported as fluid_force) and the frozen flow of a one-way stage.
+// fluid loads of the last step (reported as fluid_force) and the frozen flow of a one-way stage
+// (velocity, pressure, its gradient, porosity, k, and from format 3 on ε). Format 2 (magic
+// ...SV2, no ε) and 1 (nothing after the force memory) are still read.
 namespace {
-constexpr char kServiceMagic[8] = {'A', 'F', 'D', 'E', 'M', 'S', 'V', '2'};
+constexpr char kServiceMagic2[8] = {'A', 'F', 'D', 'E', 'M', 'S', 'V', '2'};
+constexpr char kServiceMagic[8] = {'A', 'F', 'D', 'E', 'M', 'S', 'V', '3'};
 using binary::put;
 using binary::putDoubles;
 template <class T>
@@ -435,10 +439,11 @@ CheckpointReply DemService::checkpoint(const CheckpointRequest& req) {
     putVec3s(os, frozen_->pressureGradient);
     putDoubles(os, frozen_->porosity.data(), frozen_->porosity.size());
     putDoubles(os, frozen_->k.data(), frozen_->k.size());
+    putDoubles(os, frozen_->epsilon.data(), frozen_->epsilon.size());
   }
   if (!os) throw ioError("DEM service state: write failed");
   const std::string s = os.str();
-  return {req.tag, "armorflow-dem-state-2", std::vector<std::uint8_t>(s.begin(), s.end())};
+  return {req.tag, "armorflow-dem-state-3", std::vector<std::uint8_t>(s.begin(), s.end())};
 }
 
 void DemService::restart(const RestartRequest& req) {
@@ -453,7 +458,8 @@ void DemService::restart(const RestartRequest& req) {
     frozen_.reset();
     return;
   }
-  if (std::memcmp(magic, kServiceMagic, 8) != 0)
+  const bool withEpsilon = std::memcmp(magic, kServiceMagic, 8) == 0;
+  if (!withEpsilon && std::memcmp(magic, kServiceMagic2, 8) != 0)
     throw peerError("RestartRequest '" + req.tag + "': not an ArmorFlow DEM service state (bad magic after the model state)");
   std::vector<dem::ExternalLoad> loads(get<std::uint64_t>(is));
   for (auto& l : loads) {
@@ -473,6 +479,7 @@ void DemService::restart(const RestartRequest& req) {
     f.pressureGradient = getVec3s(is);
     f.porosity = getDoubles(is);
     f.k = getDoubles(is);
+    if (withEpsilon) f.epsilon = getDoubles(is);
     frozen = std::move(f);
   }
   // The model's restored bodies already carry these loads; they are kept for the output.

@@ -102,6 +102,7 @@ class FlowSolver {
   double turbulentKineticEnergyAt(const Vec3& x) const;  // m^2/s^2, trilinear on cell centres
   // True when the turbulence model gives k (every model but laminar): probes then carry it.
   bool hasTurbulentKineticEnergy() const;
+  bool hasTurbulentDissipation() const;  // k-epsilon: turbulentDissipation() is the model's eps
   // Face-normal velocity component d at face (i, j, k) of that component's staggered grid.
   double faceVelocity(int d, int i, int j, int k) const;
 

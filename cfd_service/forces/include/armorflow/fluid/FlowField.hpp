@@ -24,6 +24,9 @@ struct FlowField {
   std::vector<double> porosity;
   // Turbulent kinetic energy k, m²/s², per cell; optional (needed by turbulent_dispersion).
   std::vector<double> k;
+  // Its dissipation rate ε, m²/s³, per cell; optional (needed by turbulent_dispersion's
+  // admittance).
+  std::vector<double> epsilon;
   // Velocity at the previous fluid step and that step's length (s), for ∂u/∂t in Du/Dt;
   // optional (without them Du/Dt is the convective part only).
   std::vector<Vec3> velocityOld;

@@ -79,6 +79,25 @@ double brennerNormalFactor(double distanceOverRadius);
 // Isotropic turbulent velocity scale σ = √(2k/3) (m/s) from the turbulent kinetic energy k (m²/s²).
 double turbulentVelocityScale(double k);
 
+// Integral length scale of k–ε turbulence, L = C_μ^{3/4} k^{3/2} / ε (m), k in m²/s², ε in
+// m²/s³ (Pope 2000, §10.4; the mixing length of the standard model's inlet and wall relations).
+// Returns +∞ for ε ≤ 0 with k > 0 (no dissipation: eddies without bound), 0 for k ≤ 0.
+double turbulentLengthScale(double k, double epsilon, double cmu = 0.09);
+
+// Fraction of the turbulent velocity variance that a body of frontal size √A feels as a load in
+// turbulence of integral length L, x = √A / L (aerodynamic admittance):
+// R(x) = ∫₀^∞ χ²(f) S(f) df / ∫₀^∞ S(f) df, S the von Kármán spectrum of the longitudinal velocity,
+// S(f) = 4 / (1 + 70.8 f²)^{5/6} with f = n L / U (ESDU 85020), and χ² Vickery's (1965)
+// admittance of a bluff body, χ²(f) = 1 / (1 + (2 x f)^{4/3})² (Davenport 1961's form, as in
+// Holmes, Wind Loading of Structures, 3rd ed., §4.6). R(0) = 1; R decreases monotonically; for
+// small x, 1 − R ∝ x^{2/3} (the inertial range beyond f = 1/(2x) is lost); for large x,
+// R → 2 · (3/4) B(3/4, 5/4) / x = 1.666/x: eddies much smaller than the body average out over
+// its face. Tabulated once (log-spaced, quadrature error < 1e-6), interpolated in log–log.
+double admittanceVarianceFactor(double sizeOverLength);
+
+// Frontal size of a sphere for the admittance, √A = √(π/4) d (m).
+double sphereFrontalSize(double diameter);
+
 // Three independent standard normal numbers from a counter-based generator (SplitMix64 hash of
 // seed, particle id and draw number, then Box–Muller). Stateless: the same (seed, id, draw) gives
 // the same numbers on every platform with IEEE doubles and a correctly rounded libm log/cos/sin,

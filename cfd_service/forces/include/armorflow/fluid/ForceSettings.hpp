@@ -59,6 +59,11 @@ struct ForceSettings {
     bool enabled = false;
     double correlationTime = 0.05;  // s, Lagrangian correlation time T_L of u'
     std::uint64_t seed = 20240611;  // RNG seed (counter-based: seed, particle id, draw)
+    // How much of σ = √(2k/3) loads a particle: "none" (all of it) or "vickery": σ √R(√A / L)
+    // with R the aerodynamic admittance's variance factor and L = C_μ^{3/4} k^{3/2}/ε the local
+    // turbulence length (ForceLaws.hpp): eddies smaller than the stone (the pore-scale turbulence
+    // inside a layer) average out over its face. "vickery" needs ε in the flow field (k–ε).
+    std::string admittance = "none";
   } turbulentDispersion;
   struct RotationalDrag {
     bool enabled = false;  // Stokes rotational torque
@@ -67,5 +72,8 @@ struct ForceSettings {
 
 // Throws armorflow::Error(Config) naming the first bad field, its value and what was expected.
 void validateForceSettings(const ForceSettings& settings);
+
+// True when the turbulent-dispersion force filters u' by the admittance (needs ε per cell).
+bool usesTurbulentAdmittance(const ForceSettings& settings);
 
 }  // namespace armorflow::fluid

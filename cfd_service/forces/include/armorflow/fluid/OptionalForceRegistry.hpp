@@ -25,6 +25,7 @@ struct FluidSample {
   Vec3 vorticity = Vec3::Zero();         // 1/s
   Vec3 acceleration = Vec3::Zero();      // m/s², Du/Dt
   double k = 0.0;                        // m²/s²
+  double epsilon = 0.0;                  // m²/s³ (0 when the field has none)
 };
 
 // Everything one contribution may use for one particle.

@@ -55,7 +55,8 @@ struct FlowFieldData {
   std::vector<double> pressure;
   std::vector<Vec3> pressureGradient;
   std::vector<double> porosity;
-  std::vector<double> k;
+  std::vector<double> k;        // m^2/s^2, may be empty
+  std::vector<double> epsilon;  // m^2/s^3, may be empty (k-epsilon CFDs send it)
 };
 
 // Probe samples from the CFD: velocity (m/s), pressure (Pa), in SetupReply's probe order.
