@@ -60,7 +60,10 @@ FlowFieldData flow(bool withK) {
   f.pressure.assign(cells, 1.0);
   f.pressureGradient.assign(cells, Vec3(-10, 0, 0));
   f.porosity.assign(cells, 0.9);
-  if (withK) f.k.assign(cells, 1e-3);
+  if (withK) {
+    f.k.assign(cells, 1e-3);
+    f.epsilon.assign(cells, 2e-4);
+  }
   return f;
 }
 ProbeData probes(bool withK) {
