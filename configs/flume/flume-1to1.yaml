@@ -53,12 +53,14 @@ coupling:
   forces:
     drag: {law: di_felice}
     interpolation: trilinear
-    # Off: the drag of the modelled fluctuation u' = sqrt(2k/3) z (docs/forces.md) shook the
-    # layer apart. With it the 1:3 layer avalanched 12 s into 1.0 m/s (50 stones > 0.5 Dn50,
-    # DEM kinetic energy up to 27.6 J); without it, same layer and 20 s: 1 stone, 0.11 J (the k
-    # of the porous k-epsilon terms inside the layer, u' up to 0.38 m/s, acts on every buried
-    # stone; docs/flume.md). Enable it for comparisons only.
-    turbulent_dispersion: {enabled: false}
+    # The drag of the modelled fluctuation u' = sqrt(2k/3) z, filtered by the stone's
+    # admittance: eddies smaller than the stone (L = C_mu^0.75 k^1.5/eps, 13-22 mm at the stones
+    # against 109 mm stones) average out over its face, so it feels u' x sqrt(R) = 0.4-0.5 u'
+    # (docs/forces.md). Unfiltered it shook the buried stones (the porous k-epsilon's k acts on
+    # every stone) and moved the 1:3 more than the 1:1; off, both slopes held until 2.0 m/s.
+    # Filtered, the 1:1 starts to move at 1.7 m/s and the 1:3 only loses single stones (session 6
+    # campaigns, docs/flume.md). admittance: none for the unfiltered u', enabled: false for none.
+    turbulent_dispersion: {enabled: true, admittance: vickery}
 
 dem:
   scenario: revetment
