@@ -1,5 +1,8 @@
 #include "armorflow/wire/PeerLink.hpp"
 
+#include <chrono>
+#include <thread>
+
 #include "armorflow/common/Error.hpp"
 #include "armorflow/common/Log.hpp"
 
@@ -55,11 +58,19 @@ void PeerLink::checkAlive() {
       throw Error(ExitCode::ChildFailed, opt_.name + " " + *dead);
   }
   checkHandshake();
-  if (channel_.peerLost())
+  if (channel_.peerLost()) {
+    // A killed child's sockets close before the kernel makes it waitable: give the exit status
+    // half a second to appear, so a crash is reported as the child's death, not as a drop.
+    if (opt_.liveness)
+      for (int i = 0; i < 50; ++i) {
+        if (auto dead = opt_.liveness()) throw Error(ExitCode::ChildFailed, opt_.name + " " + *dead);
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
     throw Error(ExitCode::Peer, opt_.name + " at " + opt_.endpoint +
                                     " dropped the connection (it crashed, or sent a frame larger "
                                     "than the limit of " +
                                     std::to_string(opt_.maxMessageBytes) + " bytes)");
+  }
   if (!awaiting_) {
     if (secondsSince(lastSent_) > 2.0) send(Heartbeat{0.0}, lastHeader_.step, lastHeader_.time);
     return;
