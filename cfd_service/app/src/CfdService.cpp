@@ -81,7 +81,9 @@ fluid::FlowField CfdService::flowField() const {
   f.pressureGradient = solver_->pressureGradient();
   f.porosity = solver_->porosity();
   f.k = solver_->turbulentKineticEnergy();
-  if (solver_->hasTurbulentDissipation()) f.epsilon = solver_->turbulentDissipation();
+  // ε only where a force law uses it (the admittance): not copied every coupling step otherwise.
+  if (fluid::usesTurbulentAdmittance(forces_->settings()) && solver_->hasTurbulentDissipation())
+    f.epsilon = solver_->turbulentDissipation();
   // Solid (blocked) cells have porosity 0 in the solver; particles there see the clamped value.
   return f;
 }
