@@ -172,7 +172,7 @@ TEST(ModelExtensions, CatalogueForTheSettlingCase) {
   const auto all = candidatesFor(base);
   for (const char* name :
        {"drag_factor", "drag_law=stokes", "drag_law=schiller_naumann", "turbulence=k-epsilon",
-        "turbulence=mixing-length", "roughness.zmin", "lift", "added_mass", "history",
+        "turbulence=mixing-length", "roughness.zmin", "lift", "bed_lift", "added_mass", "history",
         "wall_correction", "rolling_resistance", "turbulent_dispersion", "stone_density",
         "instrument_gain", "instrument_offset"})
     EXPECT_NE(findCandidate(all, name), nullptr) << name;
@@ -206,6 +206,14 @@ TEST(ModelExtensions, CatalogueForTheSettlingCase) {
   const auto l = lift->apply(base, 1.5);
   EXPECT_TRUE(l.at("coupling.forces.lift.enabled").as<bool>());
   EXPECT_DOUBLE_EQ(l.at("coupling.forces.lift.coefficient").as<double>(), 1.5);
+  // Bed lift: the same shape around its law's C_L = 0.2.
+  const Candidate* bedLift = findCandidate(all, "bed_lift");
+  ASSERT_TRUE(bedLift->parameter);
+  EXPECT_EQ(bedLift->cause, "coupling.forces.bed_lift.coefficient");
+  EXPECT_DOUBLE_EQ(*bedLift->parameter->neutral, 0.0);
+  EXPECT_DOUBLE_EQ(bedLift->parameter->start, 0.2);
+  EXPECT_DOUBLE_EQ(bedLift->parameter->upper, 0.8);
+  EXPECT_TRUE(bedLift->apply(base, 0.3).at("coupling.forces.bed_lift.enabled").as<bool>());
   // Every applicable candidate gives a valid config at its start and at both bounds.
   for (const auto& c : all) {
     if (!c.notApplicable.empty() || c.kind == ExtensionKind::Instrument) continue;
@@ -263,12 +271,12 @@ TEST(ModelExtensions, CatalogueWithoutStones) {
           << c.name;
     }
   }
-  EXPECT_EQ(applicable, (std::vector<std::string>{"turbulence=laminar", "turbulence=k-epsilon",
-                                                  "roughness.zmin", "instrument_gain",
-                                                  "instrument_offset"}));
-  for (const char* name : {"drag_factor", "drag_law=stokes", "lift", "added_mass", "history",
-                           "wall_correction", "rolling_resistance", "turbulent_dispersion",
-                           "stone_density"})
+  EXPECT_EQ(applicable,
+            (std::vector<std::string>{"turbulence=laminar", "turbulence=k-epsilon",
+                                      "roughness.zmin", "instrument_gain", "instrument_offset"}));
+  for (const char* name :
+       {"drag_factor", "drag_law=stokes", "lift", "bed_lift", "added_mass", "history",
+        "wall_correction", "rolling_resistance", "turbulent_dispersion", "stone_density"})
     EXPECT_FALSE(findCandidate(all, name)->notApplicable.empty()) << name;
 }
 

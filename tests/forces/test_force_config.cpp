@@ -49,6 +49,8 @@ TEST(ForceConfig, DefaultsEqualTheStructDefaults) {
   EXPECT_EQ(s.turbulentDispersion.seed, d.turbulentDispersion.seed);
   EXPECT_FALSE(s.lift.enabled);
   EXPECT_EQ(s.lift.coefficient, 1.0);
+  EXPECT_FALSE(s.bedLift.enabled);
+  EXPECT_EQ(s.bedLift.coefficient, 0.2);
   EXPECT_TRUE(s.wallCorrection.walls.empty());
   // Every key is documented with a description.
   for (const auto& k : schema.keys()) EXPECT_FALSE(k.doc.empty()) << k.key;
@@ -70,6 +72,7 @@ coupling:
         - {point: [0, 0, 0], normal: [0, 0, 1]}
         - {point: [0, 1.47, 0], normal: [0, -1, 0]}
     turbulent_dispersion: {enabled: true, correlation_time: 0.02, seed: 99, admittance: vickery}
+    bed_lift: {enabled: true, coefficient: 0.178}
 )",
                                              "flume.yaml");
   cfg::validateOrThrow(doc, schema);
@@ -85,8 +88,10 @@ coupling:
   EXPECT_EQ(s.wallCorrection.walls[1].normal, Vec3(0, -1, 0));
   EXPECT_DOUBLE_EQ(s.turbulentDispersion.correlationTime, 0.02);
   EXPECT_EQ(s.turbulentDispersion.seed, 99u);
-  EXPECT_EQ(s.turbulentDispersion.admittance, "vickery");
+  EXPECT_EQ(s.turbulentDispersion.admittance, Admittance::Vickery);
   EXPECT_TRUE(usesTurbulentAdmittance(s));
+  EXPECT_TRUE(s.bedLift.enabled);
+  EXPECT_DOUBLE_EQ(s.bedLift.coefficient, 0.178);
   EXPECT_FALSE(usesTurbulentAdmittance(ForceSettings{}));
 }
 
@@ -102,12 +107,13 @@ TEST(ForceConfig, OutOfRangeValuesNameKeyAndValue) {
   const auto schema = coupledSchema();
   const std::string m = refusal(
       "coupling:\n  forces:\n    drag: {correction_factor: -1}\n    min_porosity: 1.5\n"
-      "    history: {window: 0}\n",
+      "    history: {window: 0}\n    bed_lift: {coefficient: -0.2}\n",
       schema);
   EXPECT_NE(m.find("coupling.forces.drag.correction_factor' = '-1'"), std::string::npos) << m;
   EXPECT_NE(m.find("coupling.forces.min_porosity' = '1.5'"), std::string::npos) << m;
   EXPECT_NE(m.find("coupling.forces.history.window' = '0'"), std::string::npos) << m;
-  EXPECT_NE(m.find("3 problems"), std::string::npos) << m;
+  EXPECT_NE(m.find("coupling.forces.bed_lift.coefficient' = '-0.2'"), std::string::npos) << m;
+  EXPECT_NE(m.find("4 problems"), std::string::npos) << m;
   const std::string typo = refusal("coupling:\n  forces:\n    lfit: {enabled: true}\n", schema);
   EXPECT_NE(typo.find("did you mean 'lift'"), std::string::npos) << typo;
   const std::string interp = refusal("coupling:\n  forces:\n    interpolation: cubic\n", schema);
@@ -136,13 +142,18 @@ TEST(ForceConfig, ProgrammaticSettingsAreValidated) {
   s.wallCorrection.walls.push_back({Vec3::Zero(), Vec3::Zero()});
   EXPECT_THROW(validateForceSettings(s), Error);
   s = ForceSettings{};
-  s.turbulentDispersion.admittance = "davenport";
+  EXPECT_EQ(admittanceFromString("vickery"), Admittance::Vickery);
+  EXPECT_EQ(toString(Admittance::None), "none");
   try {
-    validateForceSettings(s);
+    admittanceFromString("davenport");
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("'turbulent_dispersion.admittance' = 'davenport': expected one of none, vickery"),
+    EXPECT_EQ(e.code(), ExitCode::Config);
+    EXPECT_NE(std::string(e.what()).find(
+                  "'turbulent_dispersion.admittance' = 'davenport': expected one of none, vickery"),
               std::string::npos)
         << e.what();
   }
+  s.turbulentDispersion.admittance = static_cast<Admittance>(7);  // e.g. from a bad cast
+  EXPECT_THROW(validateForceSettings(s), Error);
 }

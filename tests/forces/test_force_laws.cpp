@@ -44,6 +44,40 @@ TEST(SaffmanMeiLift, SaffmanLimitAndDirection) {
   EXPECT_EQ(saffmanMeiLiftForce(d, kRho, kMu, Vec3(V, 0, 0), Vec3::Zero()).norm(), 0.0);
 }
 
+TEST(BedLift, LinearShearEqualsWibergSmithTopMinusBottom) {
+  // Wiberg & Smith (1985): F_L = ½ ρ C_L A (u_T² − u_B²) with u_T, u_B the relative velocities
+  // at the stone's top and bottom. Shear u = (u0 + γ z, 0, 0), stone at rest at z = 0:
+  // u_T = u0 + γ d/2, u_B = u0 − γ d/2 → F_L = ρ C_L A γ d u0 along +z (tolerance 1e-13).
+  const double d = 0.109, cl = 0.2, u0 = 0.6, gamma = 12.0;
+  Eigen::Matrix3d J = Eigen::Matrix3d::Zero();
+  J(0, 2) = gamma;  // ∂u_x/∂z
+  const Vec3 f = bedLiftForce(cl, d, kRho, Vec3(u0, 0, 0), J);
+  const double area = 0.25 * std::numbers::pi * d * d;
+  const double uT = u0 + 0.5 * gamma * d, uB = u0 - 0.5 * gamma * d;
+  const double wibergSmith = 0.5 * kRho * cl * area * (uT * uT - uB * uB);
+  EXPECT_NEAR(f.z(), wibergSmith, 1e-13 * wibergSmith);
+  EXPECT_GT(f.z(), 0.0);  // towards the faster flow
+  EXPECT_EQ(f.x(), 0.0);
+  EXPECT_EQ(f.y(), 0.0);
+  // A stone moving faster than the fluid at its centre (w < 0) is pushed towards the bed: the
+  // slower side is then the one where |w| is larger.
+  EXPECT_LT(bedLiftForce(cl, d, kRho, Vec3(-u0, 0, 0), J).z(), 0.0);
+  // On a 1:1 slope the bed normal is n = (0, −1, 1)/√2: a shear along n lifts along n.
+  const Vec3 n = Vec3(0, -1, 1).normalized();
+  const Eigen::Matrix3d Jn = gamma * Vec3(1, 0, 0) * n.transpose();  // u = (u0 + γ n·x) e_x
+  const Vec3 fn = bedLiftForce(cl, d, kRho, Vec3(u0, 0, 0), Jn);
+  EXPECT_NEAR((fn - wibergSmith * n).norm(), 0.0, 1e-13 * wibergSmith);
+  // The part of the gradient along w (a flow accelerating past the stone) gives no lift.
+  Eigen::Matrix3d along = Eigen::Matrix3d::Zero();
+  along(0, 0) = gamma;
+  EXPECT_NEAR(bedLiftForce(cl, d, kRho, Vec3(u0, 0, 0), along).norm(), 0.0, 1e-15);
+  // Uniform flow or no slip: no lift.
+  EXPECT_EQ(bedLiftForce(cl, d, kRho, Vec3(u0, 0, 0), Eigen::Matrix3d::Zero()).norm(), 0.0);
+  EXPECT_EQ(bedLiftForce(cl, d, kRho, Vec3::Zero(), J).norm(), 0.0);
+  // Linear in C_L.
+  EXPECT_NEAR(bedLiftForce(0.1, d, kRho, Vec3(u0, 0, 0), J).z(), 0.5 * f.z(), 1e-15 * f.z());
+}
+
 TEST(SaffmanMeiLift, MeiCorrectionByHand) {
   // Re_p = 10, Re_s = 5 → β = 0.25: C = (1 − 0.3314·0.5) e^(−1) + 0.3314·0.5 (tol 1e-14).
   EXPECT_NEAR(meiLiftCorrection(10.0, 5.0), (1 - 0.1657) * std::exp(-1.0) + 0.1657, 1e-14);
@@ -187,10 +221,10 @@ double admittanceByMappedQuadrature(double x) {
 }  // namespace
 
 TEST(Turbulence, AdmittanceVarianceFactorLimits) {
-  // Small body: the whole von Kármán spectrum loads it, R → 1, less the inertial range beyond f = 1/(2x), where
-  // S ∝ f^{-5/3}: 1 − R ∝ x^{2/3} (ratio over a decade 10^{2/3}, tol 2 %; R(1e-6) within 1e-4
-  // of 1). Large body: R → 2 · (3/4) B(3/4, 5/4) / x = 1.6661/x (∫ (1 + u^{4/3})^{-2} du =
-  // (3/4) B(3/4, 5/4); tol 1e-3 relative at x = 1e4, 1e7).
+  // Small body: the whole von Kármán spectrum loads it, R → 1, less the inertial range beyond f =
+  // 1/(2x), where S ∝ f^{-5/3}: 1 − R ∝ x^{2/3} (ratio over a decade 10^{2/3}, tol 2 %; R(1e-6)
+  // within 1e-4 of 1). Large body: R → 2 · (3/4) B(3/4, 5/4) / x = 1.6661/x (∫ (1 + u^{4/3})^{-2}
+  // du = (3/4) B(3/4, 5/4); tol 1e-3 relative at x = 1e4, 1e7).
   EXPECT_NEAR(admittanceVarianceFactor(1e-6), 1.0, 1e-4);
   EXPECT_EQ(admittanceVarianceFactor(0.0), 1.0);
   EXPECT_NEAR((1 - admittanceVarianceFactor(1e-3)) / (1 - admittanceVarianceFactor(1e-4)) /

@@ -168,6 +168,46 @@ TEST(ForceModel, SaffmanLiftInLinearShear) {
   EXPECT_NEAR((f[0].lift - 0.37 * expected).norm(), 0.0, 1e-12 * expected.norm());
 }
 
+TEST(ForceModel, BedLiftInLinearShearOnTheGrid) {
+  // u = (u0 + γ z, 0, 0): the cell velocity gradient by central differences and its trilinear
+  // interpolation are exact for a linear field, so the model's bed lift on a stone at rest equals
+  // Wiberg & Smith's ½ ρ C_L A (u_T² − u_B²) with u_T,B = u(z ± d/2) (1e-12), points to +z,
+  // is exchanged with the fluid and is part of the total.
+  ForceSettings s;
+  s.bedLift.enabled = true;
+  s.interpolation = InterpolationMethod::Trilinear;
+  s.pressureGradient = false;
+  s.buoyancy = false;
+  ParticleForceModel model(s);
+  FlowField flow = quiescent(4, 4, 8, 0.1);
+  const double u0 = 0.3, gamma = 5.0, d = 0.109, z = 0.43;
+  for (int k = 0; k < 8; ++k)
+    for (int j = 0; j < 4; ++j)
+      for (int i = 0; i < 4; ++i)
+        flow.velocity[flow.grid.index(i, j, k)] =
+            Vec3(u0 + gamma * flow.grid.cellCentre(i, j, k).z(), 0, 0);
+  std::vector<ParticleState> p{sphere(1, Vec3(0.2, 0.2, z), d)};
+  std::vector<ParticleForce> f;
+  model.compute(flow, p, 0.0, 1e-3, f);
+  const double uT = u0 + gamma * (z + d / 2), uB = u0 + gamma * (z - d / 2);
+  const double expected = 0.5 * 1000 * 0.2 * 0.25 * std::numbers::pi * d * d * (uT * uT - uB * uB);
+  EXPECT_NEAR(f[0].bedLift.z(), expected, 1e-12 * expected);
+  EXPECT_NEAR(f[0].bedLift.x(), 0.0, 1e-12 * expected);
+  EXPECT_NEAR(f[0].bedLift.y(), 0.0, 1e-12 * expected);
+  EXPECT_EQ(f[0].lift, Vec3::Zero());  // Saffman–Mei stays off
+  EXPECT_NEAR((f[0].total - f[0].drag - f[0].bedLift).norm(), 0.0, 1e-12 * expected);
+  EXPECT_NEAR((exchangedForce(f[0]) - f[0].drag - f[0].bedLift).norm(), 0.0, 1e-12 * expected);
+  // bed_lift.coefficient scales it; off, it is zero.
+  s.bedLift.coefficient = 0.05;
+  ParticleForceModel quarter(s);
+  quarter.compute(flow, p, 0.0, 1e-3, f);
+  EXPECT_NEAR(f[0].bedLift.z(), 0.25 * expected, 1e-12 * expected);
+  s.bedLift.enabled = false;
+  ParticleForceModel off(s);
+  off.compute(flow, p, 0.0, 1e-3, f);
+  EXPECT_EQ(f[0].bedLift, Vec3::Zero());
+}
+
 TEST(ForceModel, PressureGradientFromPressureField) {
   // Linear dynamic pressure p = −G x: the differenced gradient is exact; F = V G (x-direction).
   ForceSettings s;
@@ -398,7 +438,7 @@ TEST(ForceModel, TurbulentFluctuationFilteredByAdmittance) {
   ForceSettings s;
   s.dragLaw = "stokes";
   s.turbulentDispersion.enabled = true;
-  s.turbulentDispersion.admittance = "vickery";
+  s.turbulentDispersion.admittance = Admittance::Vickery;
   ParticleForceModel model(s);
   FlowField flow = quiescent();
   flow.k.assign(flow.grid.cellCount(), 1.5);
@@ -422,7 +462,7 @@ TEST(ForceModel, TurbulentFluctuationFilteredByAdmittance) {
 TEST(ForceModel, AdmittanceWithoutDissipationFieldIsRefused) {
   ForceSettings s;
   s.turbulentDispersion.enabled = true;
-  s.turbulentDispersion.admittance = "vickery";
+  s.turbulentDispersion.admittance = Admittance::Vickery;
   ParticleForceModel model(s);
   FlowField flow = quiescent();
   flow.k.assign(flow.grid.cellCount(), 1.5);
@@ -432,7 +472,8 @@ TEST(ForceModel, AdmittanceWithoutDissipationFieldIsRefused) {
     model.compute(flow, p, 0.0, 1e-3, f);
     FAIL() << "expected a refusal";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("turbulent_dispersion.admittance = vickery"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("turbulent_dispersion.admittance = vickery"),
+              std::string::npos)
         << e.what();
     EXPECT_NE(std::string(e.what()).find("epsilon"), std::string::npos) << e.what();
   }
@@ -473,8 +514,8 @@ TEST(ForceModel, CorrectionFactorScalesDragOnly) {
 
 TEST(OptionalForceRegistry, NamesAndToggles) {
   const auto names = optionalForceNames();
-  for (const char* n : {"lift", "added_mass", "history", "wall_correction", "turbulent_dispersion",
-                        "rotational_drag"})
+  for (const char* n : {"lift", "bed_lift", "added_mass", "history", "wall_correction",
+                        "turbulent_dispersion", "rotational_drag"})
     EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
   ForceSettings s;
   setOptionalForceEnabled(s, "history", true);

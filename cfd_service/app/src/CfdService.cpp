@@ -22,12 +22,16 @@ const Logger& log() {
 }  // namespace
 
 HelloReply CfdService::hello(const Hello&) {
-  return {"armorflow-cfd", "0.1.0", Role::Cfd, {"two_way", "frozen_flow", "checkpoint", "output", "probes"}};
+  return {"armorflow-cfd",
+          "0.1.0",
+          Role::Cfd,
+          {"two_way", "frozen_flow", "checkpoint", "output", "probes"}};
 }
 
 SetupReply CfdService::setup(const RunSetup& s) {
   setup_ = s;
-  const auto doc = config::Document::fromString(s.solverConfigYaml, "cfd section (from the coupler)");
+  const auto doc =
+      config::Document::fromString(s.solverConfigYaml, "cfd section (from the coupler)");
   config::Schema schema;
   cfd::declareCfdConfig(schema);
   config::validateOrThrow(doc, schema);
@@ -40,15 +44,18 @@ SetupReply CfdService::setup(const RunSetup& s) {
   solver_->setProbeHistoryEnabled(false);  // probes go to the coupler every step (soak: no growth)
   solver_->setTime(s.startTime);
 
-  const auto forceDoc = config::Document::fromString(s.forceConfigYaml, "coupling.forces (from the coupler)");
+  const auto forceDoc =
+      config::Document::fromString(s.forceConfigYaml, "coupling.forces (from the coupler)");
   config::Schema fs;
   fluid::declareForceConfig(fs);
   config::validateOrThrow(forceDoc, fs);
-  forces_ = std::make_unique<fluid::ParticleForceModel>(fluid::readForceSettings(config::Config(forceDoc, fs)));
+  forces_ = std::make_unique<fluid::ParticleForceModel>(
+      fluid::readForceSettings(config::Config(forceDoc, fs)));
   if (fluid::usesTurbulentAdmittance(forces_->settings()) && !solver_->hasTurbulentDissipation())
-    throw configError("key 'coupling.forces.turbulent_dispersion.admittance' = 'vickery' needs the "
-                      "dissipation rate of k-epsilon turbulence, but cfd.turbulence.model is '" +
-                      settings.turbulenceModel + "' (expected k-epsilon, or admittance: none)");
+    throw configError(
+        "key 'coupling.forces.turbulent_dispersion.admittance' = 'vickery' needs the "
+        "dissipation rate of k-epsilon turbulence, but cfd.turbulence.model is '" +
+        settings.turbulenceModel + "' (expected k-epsilon, or admittance: none)");
 
   SetupReply r;
   solver_->setInletVelocity(s.maxInletVelocity);  // the stable step at the fastest flow step
@@ -59,14 +66,15 @@ SetupReply CfdService::setup(const RunSetup& s) {
     r.probeNames.push_back(p.name);
     r.probePositions.push_back(p.position);
   }
-  log().info(fmt() << s.grid.cellCount() << " cells; stable step " << r.stableTimeStep
-                   << " s at " << s.maxInletVelocity << " m/s");
+  log().info(fmt() << s.grid.cellCount() << " cells; stable step " << r.stableTimeStep << " s at "
+                   << s.maxInletVelocity << " m/s");
   return r;
 }
 
 void CfdService::timeStep(const TimeStep& t) {
   if (!solver_) throw peerError("TimeStep before RunSetup");
-  if (!(t.cfdTimeStep > 0)) throw peerError(fmt() << "agreed CFD time step " << t.cfdTimeStep << " s is not positive");
+  if (!(t.cfdTimeStep > 0))
+    throw peerError(fmt() << "agreed CFD time step " << t.cfdTimeStep << " s is not positive");
   interval_ = t.cfdTimeStep;
 }
 
@@ -91,7 +99,8 @@ fluid::FlowField CfdService::flowField() const {
 ForceData CfdService::couple(const ParticleData& p, double dt) {
   std::vector<fluid::ParticleState> ps(p.size());
   for (std::size_t i = 0; i < p.size(); ++i)
-    ps[i] = {p.id[i], p.position[i], p.velocity[i], p.angularVelocity[i], p.volume[i], p.diameter[i], p.density[i]};
+    ps[i] = {p.id[i],     p.position[i], p.velocity[i], p.angularVelocity[i],
+             p.volume[i], p.diameter[i], p.density[i]};
   std::vector<fluid::ParticleForce> out;
   const fluid::FlowField field = flowField();
   forces_->compute(field, ps, solver_->time(), dt, out);
@@ -109,7 +118,7 @@ ForceData CfdService::couple(const ParticleData& p, double dt) {
     f.drag.push_back(x.drag);
     f.pressureGradient.push_back(x.pressureGradient);
     f.buoyancy.push_back(x.buoyancy);
-    f.extension.push_back(x.lift + x.addedMass + x.history + x.turbulent);
+    f.extension.push_back(x.lift + x.bedLift + x.addedMass + x.history + x.turbulent);
     f.torque.push_back(x.torque);
   }
   return f;
@@ -130,7 +139,8 @@ ProbeData CfdService::probes() const {
 void CfdService::step(double target, AdvanceReply& r) {
   const double span = target - solver_->time();
   if (span < -1e-12)
-    throw peerError(fmt() << "Advance to t = " << target << " s is before the CFD's time " << solver_->time() << " s");
+    throw peerError(fmt() << "Advance to t = " << target << " s is before the CFD's time "
+                          << solver_->time() << " s");
   if (span <= 0) return;
   const double stable = solver_->stableTimeStep();
   const long n = std::max(1L, static_cast<long>(std::ceil(span / stable - 1e-9)));
@@ -162,14 +172,16 @@ AdvanceReply CfdService::advance(const Advance& a, const Header&) {
       if (forces_->settings().heldBedDrag && held_ && held_->size() > 0)
         (void)couple(*held_, a.targetTime - solver_->time());
       else
-        solver_->setParticleMomentumSource(std::vector<Vec3>(setup_.grid.cellCount(), Vec3::Zero()));
+        solver_->setParticleMomentumSource(
+            std::vector<Vec3>(setup_.grid.cellCount(), Vec3::Zero()));
       step(a.targetTime, r);
       break;
     case Stage::OneWay:  // held: the developed flow is frozen and imposed on the DEM
       held_.reset();
       if (a.newStage) {
         const auto f = flowField();
-        r.flow = FlowFieldData{f.velocity, f.pressure, f.pressureGradient, f.porosity, f.k, f.epsilon};
+        r.flow =
+            FlowFieldData{f.velocity, f.pressure, f.pressureGradient, f.porosity, f.k, f.epsilon};
       }
       solver_->setTime(a.targetTime);
       break;
@@ -210,7 +222,8 @@ OutputReply CfdService::output(const OutputRequest& req) {
   };
   vec("velocity", "m/s", solver_->velocity());
   vec("pressure_gradient", "Pa/m", solver_->pressureGradient());
-  r.arrays.push_back({"pressure", "Pa (dynamic, p - rho g.x)", "cell", {n}, solver_->pressure(), {}});
+  r.arrays.push_back(
+      {"pressure", "Pa (dynamic, p - rho g.x)", "cell", {n}, solver_->pressure(), {}});
   r.arrays.push_back({"porosity", "1", "cell", {n}, solver_->porosity(), {}});
   r.arrays.push_back({"k", "m^2/s^2", "cell", {n}, solver_->turbulentKineticEnergy(), {}});
   if (solver_->hasTurbulentDissipation())

@@ -14,9 +14,10 @@ void declareForceConfig(armorflow::config::Schema& schema) {
   schema.boolean("drag.semi_implicit", d.semiImplicitDrag,
                  "the fluid sees the drag's reaction -beta (u - v) with beta u implicit (CFDEM's "
                  "Ksl): stable at any beta dt / (rho eps V); false = explicit (unstable above 2)");
-  schema.boolean("drag.held_bed", d.heldBedDrag,
-                 "in the pre-flow the fluid feels the drag of the particles held at rest, so the "
-                 "developed flow is the flow through the bed; false = the held bed is porosity only");
+  schema.boolean(
+      "drag.held_bed", d.heldBedDrag,
+      "in the pre-flow the fluid feels the drag of the particles held at rest, so the "
+      "developed flow is the flow through the bed; false = the held bed is porosity only");
   schema.choice("interpolation", std::string(toString(d.interpolation)), {"centre", "trilinear"},
                 "fluid-to-particle interpolation and force distribution; must match the porosity "
                 "method: centre for 'centre', trilinear for 'exact'/smoothed methods");
@@ -28,6 +29,12 @@ void declareForceConfig(armorflow::config::Schema& schema) {
   schema.boolean("lift.enabled", d.lift.enabled, "Saffman-Mei shear lift");
   schema.number("lift.coefficient", d.lift.coefficient, 0.0, 10.0, "-",
                 "factor C_L on the Saffman-Mei lift (1 = the law; calibration/diagnosis)");
+  schema.boolean("bed_lift.enabled", d.bedLift.enabled,
+                 "high-Re lift of a stone in the shear near a bed, 1/2 rho C_L A (u_T^2 - u_B^2) "
+                 "towards the faster side (Wiberg & Smith 1985)");
+  schema.number("bed_lift.coefficient", d.bedLift.coefficient, 0.0, 10.0, "-",
+                "lift coefficient C_L of bed_lift (0.2: Chepil 1958; 0.178: Einstein & El-Samni "
+                "1949)");
   schema.boolean("added_mass.enabled", d.addedMass.enabled, "added mass C_m rho V (Du/Dt - dv/dt)");
   schema.number("added_mass.coefficient", d.addedMass.coefficient, 0.0, 5.0, "-",
                 "added-mass coefficient C_m (0.5 for an isolated sphere)");
@@ -50,8 +57,8 @@ void declareForceConfig(armorflow::config::Schema& schema) {
                 1e-6, 1e3, "s", "Lagrangian correlation time T_L of u'");
   schema.integer("turbulent_dispersion.seed", static_cast<long>(d.turbulentDispersion.seed), 0,
                  4611686018427387904L, "seed of the counter-based generator of u'");
-  schema.choice("turbulent_dispersion.admittance", d.turbulentDispersion.admittance,
-                {"none", "vickery"},
+  schema.choice("turbulent_dispersion.admittance",
+                std::string(toString(d.turbulentDispersion.admittance)), {"none", "vickery"},
                 "share of sqrt(2k/3) that loads a particle: none = all; vickery = scaled by "
                 "sqrt(R(sqrt(A)/L)), L = C_mu^0.75 k^1.5/eps, so eddies smaller than the stone "
                 "average out (needs k-epsilon)");
@@ -76,6 +83,8 @@ ForceSettings readForceSettings(const armorflow::config::Config& c) {
   s.buoyancy = c.boolean("buoyancy.enabled");
   s.lift.enabled = c.boolean("lift.enabled");
   s.lift.coefficient = c.number("lift.coefficient");
+  s.bedLift.enabled = c.boolean("bed_lift.enabled");
+  s.bedLift.coefficient = c.number("bed_lift.coefficient");
   s.addedMass.enabled = c.boolean("added_mass.enabled");
   s.addedMass.coefficient = c.number("added_mass.coefficient");
   s.history.enabled = c.boolean("history.enabled");
@@ -91,7 +100,13 @@ ForceSettings readForceSettings(const armorflow::config::Config& c) {
   s.turbulentDispersion.enabled = c.boolean("turbulent_dispersion.enabled");
   s.turbulentDispersion.correlationTime = c.number("turbulent_dispersion.correlation_time");
   s.turbulentDispersion.seed = static_cast<std::uint64_t>(c.integer("turbulent_dispersion.seed"));
-  s.turbulentDispersion.admittance = c.string("turbulent_dispersion.admittance");
+  try {
+    s.turbulentDispersion.admittance =
+        admittanceFromString(c.string("turbulent_dispersion.admittance"));
+  } catch (const Error& e) {
+    throw configError(c.where("turbulent_dispersion.admittance") +
+                      ": key 'turbulent_dispersion.admittance': " + e.what());
+  }
   s.rotationalDrag.enabled = c.boolean("rotational_drag.enabled");
   validateForceSettings(s);
   return s;

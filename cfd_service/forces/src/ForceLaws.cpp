@@ -52,6 +52,16 @@ Vec3 saffmanMeiLiftForce(double diameter, double fluidDensity, double viscosity,
          meiLiftCorrection(Rep, Res) * relVel.cross(vorticity);
 }
 
+Vec3 bedLiftForce(double coefficient, double diameter, double fluidDensity, const Vec3& relVel,
+                  const Eigen::Matrix3d& velocityGradient) {
+  const double w2 = relVel.squaredNorm();
+  if (!(w2 > 0.0)) return Vec3::Zero();
+  const Vec3 g = velocityGradient.transpose() * relVel;  // ½ ∇|w|² (v uniform over the stone)
+  const Vec3 across = g - (g.dot(relVel) / w2) * relVel;
+  const double area = 0.25 * kPi * diameter * diameter;
+  return coefficient * fluidDensity * area * diameter * across;
+}
+
 Vec3 addedMassForce(double coefficient, double volume, double fluidDensity,
                     const Vec3& fluidAcceleration, const Vec3& particleAcceleration) {
   return coefficient * fluidDensity * volume * (fluidAcceleration - particleAcceleration);
@@ -140,7 +150,7 @@ double admittanceQuadrature(double x) {
 struct AdmittanceTable {
   static constexpr double lnLo = -9.210340371976182;  // ln 1e-4
   static constexpr double lnHi = 11.512925464970229;  // ln 1e5
-  static constexpr int nodes = 541;                    // 26 per decade
+  static constexpr int nodes = 541;                   // 26 per decade
   std::vector<double> lnR;
   AdmittanceTable() : lnR(nodes) {
     for (int i = 0; i < nodes; ++i)

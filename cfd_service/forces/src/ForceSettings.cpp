@@ -15,6 +15,23 @@ void require(bool ok, const char* field, double value, const char* expected) {
 }
 }  // namespace
 
+std::string_view toString(Admittance a) {
+  switch (a) {
+    case Admittance::None:
+      return "none";
+    case Admittance::Vickery:
+      return "vickery";
+  }
+  return "?";
+}
+
+Admittance admittanceFromString(std::string_view name) {
+  if (name == "none") return Admittance::None;
+  if (name == "vickery") return Admittance::Vickery;
+  throw configError(fmt() << "force settings: 'turbulent_dispersion.admittance' = '" << name
+                          << "': expected one of none, vickery");
+}
+
 void validateForceSettings(const ForceSettings& s) {
   findDragLaw(s.dragLaw);  // throws with the list of valid names
   require(std::isfinite(s.dragCorrectionFactor) && s.dragCorrectionFactor >= 0.0,
@@ -23,6 +40,8 @@ void validateForceSettings(const ForceSettings& s) {
           "a number in (0, 1]");
   require(std::isfinite(s.lift.coefficient) && s.lift.coefficient >= 0.0, "lift.coefficient",
           s.lift.coefficient, "a finite number >= 0");
+  require(std::isfinite(s.bedLift.coefficient) && s.bedLift.coefficient >= 0.0,
+          "bed_lift.coefficient", s.bedLift.coefficient, "a finite number >= 0");
   require(std::isfinite(s.addedMass.coefficient) && s.addedMass.coefficient >= 0.0,
           "added_mass.coefficient", s.addedMass.coefficient, "a finite number >= 0");
   require(s.history.window > 0.0 && std::isfinite(s.history.window), "history.window",
@@ -41,14 +60,14 @@ void validateForceSettings(const ForceSettings& s) {
               std::isfinite(s.turbulentDispersion.correlationTime),
           "turbulent_dispersion.correlation_time", s.turbulentDispersion.correlationTime,
           "a finite time > 0 s");
-  const auto& a = s.turbulentDispersion.admittance;
-  if (a != "none" && a != "vickery")
-    throw configError(fmt() << "force settings: 'turbulent_dispersion.admittance' = '" << a
-                            << "': expected one of none, vickery");
+  const auto a = s.turbulentDispersion.admittance;
+  if (a != Admittance::None && a != Admittance::Vickery)
+    throw configError(fmt() << "force settings: 'turbulent_dispersion.admittance' = "
+                            << static_cast<int>(a) << ": expected one of none, vickery");
 }
 
 bool usesTurbulentAdmittance(const ForceSettings& s) {
-  return s.turbulentDispersion.enabled && s.turbulentDispersion.admittance == "vickery";
+  return s.turbulentDispersion.enabled && s.turbulentDispersion.admittance == Admittance::Vickery;
 }
 
 }  // namespace armorflow::fluid

@@ -36,6 +36,16 @@ std::vector<Vec3> cellGradient(const GridSpec& grid, const std::vector<double>& 
   return out;
 }
 
+std::vector<Eigen::Matrix3d> cellVelocityGradient(const GridSpec& grid,
+                                                  const std::vector<Vec3>& u) {
+  std::vector<Eigen::Matrix3d> out(grid.cellCount());
+  const Vec3 zero = Vec3::Zero();
+  forEachCell(grid, [&](const std::array<int, 3>& c, std::size_t n) {
+    for (int d = 0; d < 3; ++d) out[n].col(d) = partial(grid, u, c, d, zero);
+  });
+  return out;
+}
+
 std::vector<Vec3> cellVorticity(const GridSpec& grid, const std::vector<Vec3>& u) {
   std::vector<Vec3> out(grid.cellCount());
   const Vec3 zero = Vec3::Zero();

@@ -63,7 +63,7 @@ void applyTurbulentDispersion(ForceContext& ctx, ParticleMemory& memory, Particl
   memory.current.turbulentZ = z;
   memory.current.turbulentDraws = draws;
   double sigma = turbulentVelocityScale(ctx.fluid.k);
-  if (s.admittance == "vickery" && sigma > 0.0) {
+  if (s.admittance == Admittance::Vickery && sigma > 0.0) {
     const double length = turbulentLengthScale(ctx.fluid.k, ctx.fluid.epsilon);
     sigma *= std::sqrt(admittanceVarianceFactor(sphereFrontalSize(ctx.particle.diameter) / length));
   }
@@ -72,9 +72,14 @@ void applyTurbulentDispersion(ForceContext& ctx, ParticleMemory& memory, Particl
 }
 
 void applyLift(ForceContext& ctx, ParticleMemory&, ParticleForce& out) {
-  out.lift = ctx.settings.lift.coefficient *
-             saffmanMeiLiftForce(ctx.particle.diameter, ctx.density, ctx.viscosity, ctx.relVel,
-                                 ctx.fluid.vorticity);
+  out.lift = ctx.settings.lift.coefficient * saffmanMeiLiftForce(ctx.particle.diameter, ctx.density,
+                                                                 ctx.viscosity, ctx.relVel,
+                                                                 ctx.fluid.vorticity);
+}
+
+void applyBedLift(ForceContext& ctx, ParticleMemory&, ParticleForce& out) {
+  out.bedLift = bedLiftForce(ctx.settings.bedLift.coefficient, ctx.particle.diameter, ctx.density,
+                             ctx.relVel, ctx.fluid.velocityGradient);
 }
 
 void applyAddedMass(ForceContext& ctx, ParticleMemory&, ParticleForce& out) {
@@ -122,6 +127,9 @@ constexpr std::array kOptionalForces{
     OptionalForceEntry{"lift", [](const ForceSettings& s) { return s.lift.enabled; },
                        [](ForceSettings& s, bool on) { s.lift.enabled = on; }, &applyLift,
                        "Saffman (1965) shear lift with the Mei (1992) finite-Re correction"},
+    OptionalForceEntry{"bed_lift", [](const ForceSettings& s) { return s.bedLift.enabled; },
+                       [](ForceSettings& s, bool on) { s.bedLift.enabled = on; }, &applyBedLift,
+                       "Wiberg-Smith (1985) high-Re lift from the shear across a stone, C_L = 0.2"},
     OptionalForceEntry{"added_mass", [](const ForceSettings& s) { return s.addedMass.enabled; },
                        [](ForceSettings& s, bool on) { s.addedMass.enabled = on; }, &applyAddedMass,
                        "C_m rho V (Du/Dt - dv/dt), C_m = 0.5 by default"},

@@ -45,6 +45,7 @@ struct DerivedFields {
   const std::vector<Vec3>* pressureGradient = nullptr;
   std::vector<Vec3> ownPressureGradient;
   std::vector<Vec3> vorticity;
+  std::vector<Eigen::Matrix3d> velocityGradient;
   std::vector<Vec3> acceleration;
 };
 
@@ -123,6 +124,7 @@ void ParticleForceModel::compute(const FlowField& flow, const std::vector<Partic
   }
   if (S.lift.enabled || S.rotationalDrag.enabled)
     fields.vorticity = cellVorticity(grid, flow.velocity);
+  if (S.bedLift.enabled) fields.velocityGradient = cellVelocityGradient(grid, flow.velocity);
   if (S.addedMass.enabled)
     fields.acceleration =
         cellMaterialAcceleration(grid, flow.velocity, flow.velocityOld, flow.dtOld);
@@ -184,6 +186,11 @@ void ParticleForceModel::compute(const FlowField& flow, const std::vector<Partic
       fluid.vorticity = interpolate(*stencil, fields.vorticity);
       checkFinite(fluid.vorticity, p.id, "fluid vorticity", time);
     }
+    if (!fields.velocityGradient.empty()) {
+      fluid.velocityGradient = interpolate(*stencil, fields.velocityGradient);
+      if (!fluid.velocityGradient.allFinite())
+        notFinite(p.id, "fluid velocity gradient", "a non-finite entry", time);
+    }
     if (!fields.acceleration.empty()) {
       fluid.acceleration = interpolate(*stencil, fields.acceleration);
       checkFinite(fluid.acceleration, p.id, "fluid acceleration Du/Dt", time);
@@ -238,11 +245,12 @@ void ParticleForceModel::compute(const FlowField& flow, const std::vector<Partic
     for (const auto& entry : registry)
       if (entry.enabled(S)) entry.apply(ctx, mem, f);
 
-    f.total =
-        f.drag + f.pressureGradient + f.buoyancy + f.lift + f.addedMass + f.history + f.turbulent;
+    f.total = f.drag + f.pressureGradient + f.buoyancy + f.lift + f.bedLift + f.addedMass +
+              f.history + f.turbulent;
     checkFinite(f.drag, p.id, "drag", time);
     checkFinite(f.dragCoefficient, p.id, "drag coefficient", time);
     checkFinite(f.lift, p.id, "lift", time);
+    checkFinite(f.bedLift, p.id, "bed lift", time);
     checkFinite(f.addedMass, p.id, "added mass force", time);
     checkFinite(f.history, p.id, "history force", time);
     checkFinite(f.turbulent, p.id, "turbulent dispersion force", time);

@@ -112,7 +112,8 @@ std::vector<Candidate> dragFactor(const config::Document& base) {
   p.start = 1.25 * f;
   c.parameter = p;
   if (!(f > 0)) c.notApplicable = "the configured drag correction factor is 0 (no drag to scale)";
-  if (const std::string why = withoutStones(base, schemaOf(base)); !why.empty()) c.notApplicable = why;
+  if (const std::string why = withoutStones(base, schemaOf(base)); !why.empty())
+    c.notApplicable = why;
   c.apply = [key](const config::Document& b, double v) { return withValues(b, {key}, {v}); };
   return {c};
 }
@@ -202,14 +203,17 @@ std::vector<Candidate> roughness(const config::Document& base) {
   return out;
 }
 
-std::vector<Candidate> lift(const config::Document& base) {
+// A lift family: `<family>.enabled` and `.coefficient` under coupling.forces; C_L = `law` is the
+// force law itself.
+std::vector<Candidate> liftFamily(const config::Document& base, const std::string& family,
+                                  const std::string& summary, double law) {
   const auto schema = schemaOf(base);
-  const std::string on = "coupling.forces.lift.enabled", key = "coupling.forces.lift.coefficient";
+  const std::string on = "coupling.forces." + family + ".enabled",
+                    key = "coupling.forces." + family + ".coefficient";
   Candidate c;
-  c.name = "lift";
+  c.name = family;
   c.family = c.name;
-  c.summary =
-      "Saffman (1965) / Mei (1992) shear lift on the stones times C_L (docs/forces.md)";
+  c.summary = summary;
   c.keys = {on, key};
   c.cause = key;
   c.affects = kAllKinds;
@@ -218,14 +222,14 @@ std::vector<Candidate> lift(const config::Document& base) {
   p.unit = "-";
   p.lower = 0;
   if (flagOf(base, schema, on)) {
-    const double cl = numberOr(base, key, 1.0);
-    p.upper = std::min(10.0, std::max(4.0, 2 * cl));
+    const double cl = numberOr(base, key, law);
+    p.upper = std::min(10.0, std::max(4.0 * law, 2 * cl));
     p.neutral = cl;
-    p.start = cl + 0.5;
+    p.start = cl + 0.5 * law;
   } else {
-    p.upper = 4;
+    p.upper = 4 * law;
     p.neutral = 0;  // enabled with C_L = 0 is the baseline
-    p.start = 1;    // the law itself
+    p.start = law;  // the law itself
   }
   c.parameter = p;
   c.notApplicable = withoutStones(base, schema);
@@ -235,6 +239,20 @@ std::vector<Candidate> lift(const config::Document& base) {
     return d;
   };
   return {c};
+}
+
+std::vector<Candidate> lift(const config::Document& base) {
+  return liftFamily(base, "lift",
+                    "Saffman (1965) / Mei (1992) shear lift on the stones times C_L "
+                    "(docs/forces.md)",
+                    1.0);
+}
+
+std::vector<Candidate> bedLift(const config::Document& base) {
+  return liftFamily(base, "bed_lift",
+                    "Wiberg & Smith (1985) high-Re lift 1/2 rho C_L A (u_T^2 - u_B^2) on the "
+                    "stones (docs/forces.md)",
+                    0.2);
 }
 
 std::vector<Candidate> addedMass(const config::Document& base) {
@@ -527,8 +545,12 @@ const std::vector<ExtensionFamily>& extensionRegistry() {
        roughness},
       {"lift", "coupling.forces.lift.enabled, .coefficient", "C_L in [0, 4], 0 = baseline",
        "stones (probes through the coupling)",
-       "Saffman (1965) shear lift with Mei's (1992) correction, times C_L (docs/forces.md)",
-       lift},
+       "Saffman (1965) shear lift with Mei's (1992) correction, times C_L (docs/forces.md)", lift},
+      {"bed_lift", "coupling.forces.bed_lift.enabled, .coefficient",
+       "C_L in [0, 0.8], 0 = baseline", "stones (probes through the coupling)",
+       "Wiberg & Smith (1985) high-Re lift from the shear across a stone, C_L = 0.2 the law "
+       "(docs/forces.md)",
+       bedLift},
       {"added_mass", "coupling.forces.added_mass.enabled, .coefficient",
        "C_m in [0, 2], 0 = baseline", "stones (probes through the coupling)",
        "C_m rho V (Du/Dt - dv/dt) (Auton et al. 1988) (docs/forces.md)", addedMass},

@@ -34,6 +34,18 @@ double meiLiftCorrection(double Rep, double Res);
 Vec3 saffmanMeiLiftForce(double diameter, double fluidDensity, double viscosity, const Vec3& relVel,
                          const Vec3& vorticity);
 
+// Lift on a stone in the shear near a bed at high Reynolds number (the pressure difference between
+// its faster- and slower-flowing sides), Wiberg & Smith (1985), J. Geophys. Res. 90(C4):7341–7354:
+// F_L = ½ ρ C_L A (u_T² − u_B²), u_T and u_B the relative velocities at the stone's top and bottom
+// (d apart), A = π d²/4; C_L = 0.2 (Chepil 1958; Einstein & El-Samni 1949, Rev. Mod. Phys. 21:520,
+// measured 0.178 on a bed of hemispheres). Written for any orientation with the velocity gradient
+// J (J_ij = ∂u_i/∂x_j, 1/s) at the centre: over d, u_T² − u_B² = d ∂|w|²/∂n = 2 d n·(Jᵀ w), and
+// the lift points where |w|² grows fastest across the flow, so F = ρ C_L A d (Jᵀw)_⊥ with (·)_⊥
+// the part perpendicular to w (N). Exact for a linear shear profile across the stone. Zero in
+// uniform flow and for w = 0.
+Vec3 bedLiftForce(double coefficient, double diameter, double fluidDensity, const Vec3& relVel,
+                  const Eigen::Matrix3d& velocityGradient);
+
 // ---------------------------------------------------------------------------- added mass
 
 // Added (virtual) mass, Auton, Hunt & Prud'homme (1988), J. Fluid Mech. 197:241–257; Maxey &

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "armorflow/common/GridSpec.hpp"
@@ -18,12 +19,22 @@ struct WallPlane {
   Vec3 normal{0.0, 0.0, 1.0};  // unit normal into the fluid (normalised on use)
 };
 
+// How much of the turbulent velocity scale loads a particle (turbulent_dispersion.admittance).
+enum class Admittance {
+  None,     // all of σ = √(2k/3)
+  Vickery,  // σ √R(√A / L), Vickery's (1965) admittance with the von Kármán spectrum
+};
+std::string_view toString(Admittance a);
+// "none" or "vickery"; anything else throws armorflow::Error(Config) listing both.
+Admittance admittanceFromString(std::string_view name);
+
 struct ForceSettings {
   std::string dragLaw = "di_felice";  // a name from dragLawRegistry()
   double dragCorrectionFactor = 1.0;  // -, multiplies drag and turbulent drag (calibration)
   // The drag's reaction on the fluid, -beta (u - v), with beta u implicit in the momentum
-  // equation (Xiao & Sun 2011, Commun. Comput. Phys. 9:297; CFDEMcoupling's Ksl): an explicit source is unstable once
-  // beta dt / (rho eps V_cell) > 2, which a stone at low porosity reaches at 1.7 m/s.
+  // equation (Xiao & Sun 2011, Commun. Comput. Phys. 9:297; CFDEMcoupling's Ksl): an explicit
+  // source is unstable once beta dt / (rho eps V_cell) > 2, which a stone at low porosity reaches
+  // at 1.7 m/s.
   bool semiImplicitDrag = true;
   // In the pre-flow the fluid feels the drag of the particles held at rest (v = 0), so the
   // developed flow that the one-way stage imposes is the flow through the bed. Without it the
@@ -38,9 +49,13 @@ struct ForceSettings {
   bool buoyancy = true;          // −ρ V g
 
   struct Lift {
-    bool enabled = false;     // Saffman–Mei
+    bool enabled = false;      // Saffman–Mei
     double coefficient = 1.0;  // -, C_L: the Saffman–Mei force times this (calibration, diagnosis)
   } lift;
+  struct BedLift {
+    bool enabled = false;      // Wiberg & Smith (1985) high-Re lift from the shear across a stone
+    double coefficient = 0.2;  // C_L, - (Chepil 1958; 0.178 measured by Einstein & El-Samni 1949)
+  } bedLift;
   struct AddedMass {
     bool enabled = false;
     double coefficient = 0.5;  // C_m, - (0.5 for an isolated sphere)
@@ -63,7 +78,7 @@ struct ForceSettings {
     // with R the aerodynamic admittance's variance factor and L = C_μ^{3/4} k^{3/2}/ε the local
     // turbulence length (ForceLaws.hpp): eddies smaller than the stone (the pore-scale turbulence
     // inside a layer) average out over its face. "vickery" needs ε in the flow field (k–ε).
-    std::string admittance = "none";
+    Admittance admittance = Admittance::None;
   } turbulentDispersion;
   struct RotationalDrag {
     bool enabled = false;  // Stokes rotational torque

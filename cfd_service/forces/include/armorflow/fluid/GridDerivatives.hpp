@@ -10,6 +10,8 @@ namespace armorflow::fluid {
 
 // ∇φ per cell (unit of φ per metre).
 std::vector<Vec3> cellGradient(const GridSpec& grid, const std::vector<double>& phi);
+// ∇u per cell, J_ij = ∂u_i/∂x_j (1/s).
+std::vector<Eigen::Matrix3d> cellVelocityGradient(const GridSpec& grid, const std::vector<Vec3>& u);
 // ∇ × u per cell (1/s).
 std::vector<Vec3> cellVorticity(const GridSpec& grid, const std::vector<Vec3>& u);
 // Du/Dt = ∂u/∂t + (u·∇)u per cell (m/s²); ∂u/∂t = (u − uOld)/dtOld, or 0 if uOld is empty or

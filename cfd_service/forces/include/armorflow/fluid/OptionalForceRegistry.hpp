@@ -19,13 +19,14 @@ namespace armorflow::fluid {
 
 // Fluid quantities at the particle position (interpolated with the configured stencil).
 struct FluidSample {
-  double porosity = 1.0;                 // -, after clamping to minPorosity
-  Vec3 velocity = Vec3::Zero();          // m/s, interstitial
-  Vec3 pressureGradient = Vec3::Zero();  // Pa/m, dynamic pressure
-  Vec3 vorticity = Vec3::Zero();         // 1/s
-  Vec3 acceleration = Vec3::Zero();      // m/s², Du/Dt
-  double k = 0.0;                        // m²/s²
-  double epsilon = 0.0;                  // m²/s³ (0 when the field has none)
+  double porosity = 1.0;                                       // -, after clamping to minPorosity
+  Vec3 velocity = Vec3::Zero();                                // m/s, interstitial
+  Vec3 pressureGradient = Vec3::Zero();                        // Pa/m, dynamic pressure
+  Vec3 vorticity = Vec3::Zero();                               // 1/s
+  Eigen::Matrix3d velocityGradient = Eigen::Matrix3d::Zero();  // J_ij = ∂u_i/∂x_j, 1/s
+  Vec3 acceleration = Vec3::Zero();                            // m/s², Du/Dt
+  double k = 0.0;                                              // m²/s²
+  double epsilon = 0.0;  // m²/s³ (0 when the field has none)
 };
 
 // Everything one contribution may use for one particle.

@@ -12,7 +12,8 @@ struct ParticleForce {
   Vec3 drag = Vec3::Zero();   // mean-flow drag, incl. correction factor and wall correction
   Vec3 pressureGradient = Vec3::Zero();  // −V ∇p_d
   Vec3 buoyancy = Vec3::Zero();          // −ρ V g
-  Vec3 lift = Vec3::Zero();
+  Vec3 lift = Vec3::Zero();              // Saffman–Mei
+  Vec3 bedLift = Vec3::Zero();           // Wiberg–Smith, high-Re shear lift near a bed
   Vec3 addedMass = Vec3::Zero();
   Vec3 history = Vec3::Zero();
   Vec3 turbulent = Vec3::Zero();  // drag(u + u' − v) − drag(u − v)
@@ -26,7 +27,7 @@ struct ParticleForce {
 // except buoyancy and the pressure-gradient force, which the fluid equations already contain
 // through −ε ∇p_d (Zhou et al. 2010, model A; CFDEMcoupling modelType A). See docs/forces.md.
 inline Vec3 exchangedForce(const ParticleForce& f) {
-  return f.drag + f.lift + f.addedMass + f.history + f.turbulent;
+  return f.drag + f.lift + f.bedLift + f.addedMass + f.history + f.turbulent;
 }
 
 }  // namespace armorflow::fluid
