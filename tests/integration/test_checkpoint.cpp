@@ -62,7 +62,7 @@ for k in a['series']:
     x, y = a['series'][k][:], b['series'][k][:]
     if k == 'wall_time':
         if not np.all(np.diff(y) >= 0): bad.append('wall_time not monotonic')
-    elif x.shape != y.shape or not np.array_equal(x, y): bad.append('series/%s %s %s' % (k, x.shape, y.shape))
+    elif x.shape != y.shape or not np.array_equal(x, y, equal_nan=True): bad.append('series/%s %s %s' % (k, x.shape, y.shape))
 if not np.all(np.diff(b['series/time'][:]) > 0): bad.append('series/time not increasing')
 for k in ['time', 'velocity', 'pressure']:
     if not np.array_equal(a['probes'][k][:], b['probes'][k][:]): bad.append('probes/' + k)

@@ -2,6 +2,8 @@
 // the peer and what is wrong; a NaN is reported with its particle id or cell and the time.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <cmath>
 #include <cstring>
 
@@ -115,6 +117,35 @@ TEST(Codec, FrozenFlowCarriesOptionalKAndEpsilon) {
   const auto bare = std::get<AdvanceReply>(roundTrip(m, ctx).body);
   EXPECT_TRUE(bare.flow->k.empty());
   EXPECT_TRUE(bare.flow->epsilon.empty());
+}
+
+TEST(Codec, AdvanceReplyCarriesAnOptionalMomentumResidual) {
+  // Present: the value; absent (a solver without one, or a step without a CFD solve): absent;
+  // non-finite: refused with the peer and the time, like the continuity residual.
+  Message m;
+  AdvanceReply r;
+  r.stage = Stage::TwoWay;
+  r.residual = 3.5e-7;
+  r.momentumResidual = 2.25e-6;
+  m.body = r;
+  DecodeContext ctx;
+  ctx.grid = grid();
+  ctx.peer = "cfd_service";
+  const auto back = std::get<AdvanceReply>(roundTrip(m, ctx).body);
+  ASSERT_TRUE(back.momentumResidual);
+  EXPECT_EQ(*back.momentumResidual, 2.25e-6);
+  EXPECT_EQ(back.residual, 3.5e-7);
+  std::get<AdvanceReply>(m.body).momentumResidual.reset();
+  EXPECT_FALSE(std::get<AdvanceReply>(roundTrip(m, ctx).body).momentumResidual);
+  std::get<AdvanceReply>(m.body).momentumResidual = std::numeric_limits<double>::infinity();
+  try {
+    roundTrip(m, ctx);
+    FAIL() << "a non-finite momentum residual was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::Numerical);
+    EXPECT_NE(std::string(e.what()).find("non-finite residual"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cfd_service"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Codec, LargeArraysTravelAsRawFramesWithoutPerElementOverhead) {

@@ -148,6 +148,7 @@ void CfdService::step(double target, AdvanceReply& r) {
     const auto rep = solver_->advance(span / static_cast<double>(n));
     r.iterations += static_cast<std::uint32_t>(rep.outerIterations);
     r.residual = rep.continuityResidual;
+    r.momentumResidual = rep.momentumResidual;
   }
   solver_->setTime(target);
 }

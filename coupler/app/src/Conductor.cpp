@@ -403,6 +403,7 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
   rec.inletVelocity = inlet;
   rec.demKineticEnergy = lastDem_.kineticEnergy;
   rec.cfdResidual = lastCfd_.residual;
+  if (lastCfd_.momentumResidual) rec.cfdMomentumResidual = *lastCfd_.momentumResidual;
   rec.cfdIterations = lastCfd_.iterations;
   rec.cfdMaxVelocity = lastCfd_.maxVelocity;
   rec.wallTime = since(wallStart_);

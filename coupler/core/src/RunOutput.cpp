@@ -429,6 +429,8 @@ void RunOutput::writeBuffers(long fileIdLong) {
     appendRows(g, "inlet_velocity", col([](const StepRecord& s) { return s.inletVelocity; }), {}, "m/s");
     appendRows(g, "dem_kinetic_energy", col([](const StepRecord& s) { return s.demKineticEnergy; }), {}, "J");
     appendRows(g, "cfd_residual", col([](const StepRecord& s) { return s.cfdResidual; }), {}, "1");
+    appendRows(g, "cfd_momentum_residual",
+               col([](const StepRecord& s) { return s.cfdMomentumResidual; }), {}, "1");
     appendRows(g, "cfd_iterations", col([](const StepRecord& s) { return s.cfdIterations; }), {}, "1");
     appendRows(g, "cfd_max_velocity", col([](const StepRecord& s) { return s.cfdMaxVelocity; }), {}, "m/s");
     appendRows(g, "wall_time", col([](const StepRecord& s) { return s.wallTime; }), {}, "s");

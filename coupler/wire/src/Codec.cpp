@@ -447,6 +447,7 @@ std::vector<zmq::message_t> encode(const Message& m) {
           x->set_stable_time_step(b.stableTimeStep);
           x->set_kinetic_energy(b.kineticEnergy);
           x->set_compute_seconds(b.computeSeconds);
+          if (b.momentumResidual) x->set_momentum_residual(*b.momentumResidual);
           if (b.particles) writeParticles(w, *b.particles);
           if (b.forces) writeForces(w, *b.forces);
           if (b.flow) writeFlow(w, *b.flow);
@@ -617,8 +618,9 @@ Message decode(std::vector<zmq::message_t>& frames, const DecodeContext& ctx) {
       b.stableTimeStep = x.stable_time_step();
       b.kineticEnergy = x.kinetic_energy();
       b.computeSeconds = x.compute_seconds();
+      if (x.has_momentum_residual()) b.momentumResidual = x.momentum_residual();
       if (!std::isfinite(b.residual) || !std::isfinite(b.maxVelocity) ||
-          !std::isfinite(b.kineticEnergy))
+          !std::isfinite(b.kineticEnergy) || !std::isfinite(b.momentumResidual.value_or(0.0)))
         throw numericalError("non-finite residual, velocity or kinetic energy reported by " +
                              ctx.peer + " at simulated time t = " + std::to_string(m.header.time) +
                              " s");

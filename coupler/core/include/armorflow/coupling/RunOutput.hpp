@@ -29,7 +29,8 @@ struct StepRecord {
   int stage = 0;               // 1 pre-flow, 2 one-way, 3 two-way, 4 settle
   double inletVelocity = 0;    // m/s
   double demKineticEnergy = 0; // J
-  double cfdResidual = 0;      // 1
+  double cfdResidual = 0;      // 1, continuity
+  double cfdMomentumResidual = std::numeric_limits<double>::quiet_NaN();  // 1; NaN: not reported
   double cfdIterations = 0;
   double cfdMaxVelocity = 0;   // m/s
   double wallTime = 0;         // s since the start of the run

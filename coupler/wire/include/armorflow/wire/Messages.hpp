@@ -114,6 +114,7 @@ struct AdvanceReply {
   std::uint32_t iterations = 0;
   double residual = 0, maxVelocity = 0, stableTimeStep = 0, kineticEnergy = 0;
   double computeSeconds = 0;  // s of wall time spent computing
+  std::optional<double> momentumResidual;  // CFD: normalised, last outer iteration (absent: none)
   std::uint64_t warnings = 0;
   std::optional<ParticleData> particles;  // from the DEM
   std::optional<ForceData> forces;        // from the CFD (two-way)
