@@ -19,8 +19,11 @@ coupling:
   preflow: {max_time: 0.3, min_time: 0.1, window: 0.1}
   one_way: {enabled: true, duration: 0.02}
   # The fluctuation drag filtered by the admittance: its epsilon travels in the one-way flow
-  # (flow_epsilon) and is used by the DEM's and the CFD's force models alike.
-  forces: {turbulent_dispersion: {enabled: true, admittance: vickery}}
+  # (flow_epsilon) and is used by the DEM's and the CFD's force models alike. The bed lift
+  # (velocity gradient of the frozen or live flow) likewise, in both stages.
+  forces:
+    turbulent_dispersion: {enabled: true, admittance: vickery}
+    bed_lift: {enabled: true}
   heartbeat_timeout: 10
   startup_timeout: 60
 dem:
