@@ -216,6 +216,25 @@ TEST(RevetmentBuild, SmallRevetmentSettlesAndStaysPut) {
   for (std::size_t b : r.bodies) EXPECT_EQ(again.bodies().position[b], before[b]);
 }
 
+// A build that does not settle says so, with where its fastest stone is: on the flume floor
+// outside the layer (the layer itself may be at rest) or in the layer. Stopped after 0.05 s the
+// stones are still falling onto the core: the fastest is in the layer.
+TEST(RevetmentBuild, UnsettledBuildNamesWhereItsFastestStoneIs) {
+  RevetmentSettings s = smallRevetment();
+  s.length = 0.3;
+  s.settleMaxTime = 0.05;
+  Scene scene;
+  testing::internal::CaptureStderr();
+  const RevetmentReport r = buildRevetment(s, scene);
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_FALSE(r.settled);
+  EXPECT_NE(err.find("revetment did not settle within revetment.settle.max_time = 0.05 s"),
+            std::string::npos)
+      << err;
+  EXPECT_NE(err.find("that stone (body "), std::string::npos) << err;
+  EXPECT_NE(err.find(") m, in the layer"), std::string::npos) << err;
+}
+
 // Build cache: the second build with the same cache file skips the settling and leaves the scene
 // bit for bit as the first (its whole saved state, and the state after 0.05 s more); a damaged
 // file is refused with a warning and the layer settled again, to the same state. (A file of

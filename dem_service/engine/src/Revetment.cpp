@@ -419,12 +419,14 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
     scene.setTimeStep(dt);
     return dt;
   };
+  std::size_t fastest = 0;  // index into rep.bodies of the fastest stone at the last measure
   const auto measure = [&]() {
     double vmax = 0.0, ke = 0.0;
     for (std::size_t i = 0; i < rep.bodies.size(); ++i) {
       const std::size_t b = rep.bodies[i];
-      vmax =
-          std::max(vmax, bodies.velocity[b].norm() + bodies.angularVelocity[b].norm() * outer[i]);
+      const double v = bodies.velocity[b].norm() + bodies.angularVelocity[b].norm() * outer[i];
+      if (v > vmax) fastest = i;
+      vmax = std::max(vmax, v);
       ke += 0.5 * bodies.mass[b] * bodies.velocity[b].squaredNorm() +
             0.5 * bodies.angularMomentum[b].dot(bodies.angularVelocity[b]);
     }
@@ -478,11 +480,25 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
   rep.settled = quiet;
   rep.settleTime = scene.time() - prevTime;
   rep.settleSteps = scene.stepCount() - startSteps;
-  if (!rep.settled)
+  if (!rep.settled) {
+    // Where the fastest stone is: a stone the build left on the flume floor beyond the layer's
+    // foot (or beyond the reach) rolls on while the layer itself is at rest.
+    const Vec3 p = bodies.position[rep.bodies[fastest]];
+    const double foot =
+        geom.toeY(p.x()) + s.layerThickness * std::sqrt(1.0 + s.slope * s.slope);
+    const double aboveCore = p.z() - geom.coreHeight(std::clamp(p.x(), 0.0, s.length), p.y());
+    const bool outside = aboveCore < rep.meanNominalDiameter &&
+                         (p.y() > foot || p.x() < 0.0 || p.x() > s.length);
     log.warning(std::string(
         fmt() << "revetment did not settle within revetment.settle.max_time = " << s.settleMaxTime
               << " s: fastest stone " << rep.maxSpeed
-              << " m/s, expected below revetment.settle.speed = " << s.settleSpeed << " m/s"));
+              << " m/s, expected below revetment.settle.speed = " << s.settleSpeed
+              << " m/s; that stone (body " << rep.bodies[fastest] << ") is at (" << p.x() << ", "
+              << p.y() << ", " << p.z() << ") m, "
+              << (outside ? "on the flume floor outside the layer (beyond its foot or the reach): "
+                            "the layer itself may be at rest"
+                          : "in the layer")));
+  }
   scene.setContactModel(makeContactModel(prevName, prevStone, prevWall, prevRolling));
   if (prevDt > 0.0) scene.setTimeStep(prevDt);
   scene.setTime(prevTime);
