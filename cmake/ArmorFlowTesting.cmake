@@ -14,6 +14,7 @@ function(armorflow_add_test)
   add_executable(${T_NAME} ${T_SOURCES})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main
                                           armorflow::warnings)
+  target_include_directories(${T_NAME} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_compile_definitions(${T_NAME} PRIVATE
     ARMORFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     ARMORFLOW_BINARY_DIR="${PROJECT_BINARY_DIR}"

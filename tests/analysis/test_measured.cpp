@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "TempDir.hpp"
 #include "armorflow/analysis/Comparison.hpp"
 #include "armorflow/analysis/CsvImport.hpp"
 #include "armorflow/analysis/MeasuredFile.hpp"
@@ -20,10 +21,7 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string tempDir(const std::string& tag) {
-  const auto p = fs::temp_directory_path() / ("armorflow-analysis-" + tag + "-" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p.string();
+  return armorflow::testing::freshTempDir("analysis-" + tag);
 }
 
 void writeText(const std::string& path, const std::string& text) {
@@ -34,7 +32,8 @@ void writeText(const std::string& path, const std::string& text) {
 // Runs a python (h5py) snippet on `file` (bound to f, opened r+): how the bad files are made.
 void mutate(const std::string& file, const std::string& code) {
   const std::string script = file + ".py";
-  writeText(script, "import h5py, numpy as np\nf = h5py.File('" + file + "', 'r+')\n" + code + "\nf.close()\n");
+  writeText(script, "import h5py, numpy as np\nf = h5py.File('" + file + "', 'r+')\n" + code +
+                        "\nf.close()\n");
   ASSERT_EQ(std::system(("/usr/bin/python3 " + script).c_str()), 0) << code;
 }
 
@@ -102,7 +101,8 @@ std::string refusal(F f, ExitCode expected = ExitCode::Config) {
   return "";
 }
 
-#define EXPECT_HAS(text, part) EXPECT_NE((text).find(part), std::string::npos) << "message: " << (text)
+#define EXPECT_HAS(text, part) \
+  EXPECT_NE((text).find(part), std::string::npos) << "message: " << (text)
 
 }  // namespace
 
@@ -145,27 +145,31 @@ TEST(MeasuredFile, RoundTripKeepsEveryRecordAndUnit) {
   EXPECT_EQ(r.cases(), (std::vector<std::string>{"settling", "slope11"}));
   // Format, version and units are in the file for any reader.
   const auto check = dir + "/check.py";
-  writeText(check,
-            "import h5py\nf = h5py.File('" + path + "')\n"
-            "assert f.attrs['format'] in (b'armorflow-measured', 'armorflow-measured')\n"
-            "assert int(f.attrs['version']) == 1\n"
-            "u = lambda p: f[p].attrs['unit'].decode()\n"
-            "assert u('probe_velocities/mean_speed') == 'm/s' and u('probe_velocities/position') == 'm'\n"
-            "assert u('displaced_counts/threshold') == 'Dn50'\n"
-            "assert u('height_differences/slope11/1/height_difference') == 'm'\n"
-            "assert u('particle_series/settling/sphere1/time') == 's'\n");
+  writeText(check, "import h5py\nf = h5py.File('" + path +
+                       "')\n"
+                       "assert f.attrs['format'] in (b'armorflow-measured', 'armorflow-measured')\n"
+                       "assert int(f.attrs['version']) == 1\n"
+                       "u = lambda p: f[p].attrs['unit'].decode()\n"
+                       "assert u('probe_velocities/mean_speed') == 'm/s' and "
+                       "u('probe_velocities/position') == 'm'\n"
+                       "assert u('displaced_counts/threshold') == 'Dn50'\n"
+                       "assert u('height_differences/slope11/1/height_difference') == 'm'\n"
+                       "assert u('particle_series/settling/sphere1/time') == 's'\n");
   EXPECT_EQ(std::system(("/usr/bin/python3 " + check).c_str()), 0);
 }
 
 TEST(MeasuredFile, RefusesMissingFileAndOtherFormats) {
   const auto dir = tempDir("format");
-  EXPECT_HAS(refusal([&] { readMeasured(dir + "/none.h5"); }, ExitCode::Io), dir + "/none.h5: file not found");
+  EXPECT_HAS(refusal([&] { readMeasured(dir + "/none.h5"); }, ExitCode::Io),
+             dir + "/none.h5: file not found");
   writeText(dir + "/text.h5", "not hdf5");
-  EXPECT_HAS(refusal([&] { readMeasured(dir + "/text.h5"); }, ExitCode::Io), "cannot be opened as HDF5");
+  EXPECT_HAS(refusal([&] { readMeasured(dir + "/text.h5"); }, ExitCode::Io),
+             "cannot be opened as HDF5");
   const auto path = dir + "/m.h5";
   writeMeasured(sample(), path);
   mutate(path, "f.attrs['format'] = 'armorflow-results'");
-  EXPECT_HAS(refusal([&] { readMeasured(path); }), path + ": /: format = 'armorflow-results' (expected 'armorflow-measured')");
+  EXPECT_HAS(refusal([&] { readMeasured(path); }),
+             path + ": /: format = 'armorflow-results' (expected 'armorflow-measured')");
 }
 
 TEST(MeasuredFile, RefusesUnknownVersion) {
@@ -173,7 +177,8 @@ TEST(MeasuredFile, RefusesUnknownVersion) {
   const auto path = dir + "/m.h5";
   writeMeasured(sample(), path);
   mutate(path, "f.attrs['version'] = 2");
-  EXPECT_HAS(refusal([&] { readMeasured(path); }), path + ": /: unknown version 2 (this build reads version 1)");
+  EXPECT_HAS(refusal([&] { readMeasured(path); }),
+             path + ": /: unknown version 2 (this build reads version 1)");
 }
 
 TEST(MeasuredFile, RefusesWrongUnitNamingTheDataset) {
@@ -207,10 +212,13 @@ TEST(MeasuredFile, RefusesNaNNegativeUncertaintyAndNonMonotonicTime) {
   writeMeasured(sample(), path);
   mutate(path, "f['particle_series/settling/sphere1/time'][2] = 0.05");
   EXPECT_HAS(refusal([&] { readMeasured(path); }),
-             path + ": /particle_series/settling/sphere1/time[2]: value 0.05 s after 0.1 s: non-monotonic time");
+             path +
+                 ": /particle_series/settling/sphere1/time[2]: value 0.05 s after 0.1 s: "
+                 "non-monotonic time");
   writeMeasured(sample(), path);
   mutate(path, "f['displaced_counts/count'][0] = -1");
-  EXPECT_HAS(refusal([&] { readMeasured(path); }), "/displaced_counts/count[0]: value -1: negative count");
+  EXPECT_HAS(refusal([&] { readMeasured(path); }),
+             "/displaced_counts/count[0]: value -1: negative count");
 }
 
 TEST(MeasuredFile, RefusesMissingColumnAndShapeMismatch) {
@@ -221,13 +229,20 @@ TEST(MeasuredFile, RefusesMissingColumnAndShapeMismatch) {
   EXPECT_HAS(refusal([&] { readMeasured(path); }),
              path + ": /probe_velocities/position: missing column (required dataset not found)");
   writeMeasured(sample(), path);
-  mutate(path, "del f['probe_velocities/mean_speed']\nd = f['probe_velocities'].create_dataset('mean_speed', data=[1.0, 2.0, 3.0])\nd.attrs['unit'] = 'm/s'");
+  mutate(path,
+         "del f['probe_velocities/mean_speed']\nd = "
+         "f['probe_velocities'].create_dataset('mean_speed', data=[1.0, 2.0, "
+         "3.0])\nd.attrs['unit'] = 'm/s'");
   EXPECT_HAS(refusal([&] { readMeasured(path); }),
              path + ": /probe_velocities/mean_speed: shape mismatch: [3] (expected [2])");
   writeMeasured(sample(), path);
-  mutate(path, "del f['particle_series/settling/sphere1/velocity']\nd = f['particle_series/settling/sphere1'].create_dataset('velocity', data=np.zeros((2, 3)))\nd.attrs['unit'] = 'm/s'");
-  EXPECT_HAS(refusal([&] { readMeasured(path); }),
-             "/particle_series/settling/sphere1/velocity: shape mismatch: [2, 3] (expected [3, 3])");
+  mutate(path,
+         "del f['particle_series/settling/sphere1/velocity']\nd = "
+         "f['particle_series/settling/sphere1'].create_dataset('velocity', data=np.zeros((2, "
+         "3)))\nd.attrs['unit'] = 'm/s'");
+  EXPECT_HAS(
+      refusal([&] { readMeasured(path); }),
+      "/particle_series/settling/sphere1/velocity: shape mismatch: [2, 3] (expected [3, 3])");
 }
 
 TEST(MeasuredData, WriterRefusesInvalidRecordsBeforeWriting) {
@@ -236,7 +251,8 @@ TEST(MeasuredData, WriterRefusesInvalidRecordsBeforeWriting) {
   auto d = sample();
   d.probes[0].uncertainty = 0.0;
   EXPECT_HAS(refusal([&] { writeMeasured(d, path); }),
-             "probe_velocities record 1 (case 'slope11', step 1, probe '030-080'), uncertainty: value 0 m/s: zero uncertainty");
+             "probe_velocities record 1 (case 'slope11', step 1, probe '030-080'), uncertainty: "
+             "value 0 m/s: zero uncertainty");
   EXPECT_FALSE(fs::exists(path));
   d = sample();
   d.probes[1].step = 1;
@@ -244,36 +260,43 @@ TEST(MeasuredData, WriterRefusesInvalidRecordsBeforeWriting) {
   EXPECT_HAS(refusal([&] { writeMeasured(d, path); }), "duplicate record");
   d = sample();
   d.heightDifferences[0].values.pop_back();
-  EXPECT_HAS(refusal([&] { writeMeasured(d, path); }), "shape mismatch: 5 values for a grid of 2 x 3 points");
+  EXPECT_HAS(refusal([&] { writeMeasured(d, path); }),
+             "shape mismatch: 5 values for a grid of 2 x 3 points");
   d = sample();
   d.probes[1].uncertainty.reset();
-  EXPECT_HAS(refusal([&] { writeMeasured(d, path); }), "1 of 2 records have 'uncertainty' and the others not");
+  EXPECT_HAS(refusal([&] { writeMeasured(d, path); }),
+             "1 of 2 records have 'uncertainty' and the others not");
   d = sample();
   d.particles[0].caseName = "a/b";
-  EXPECT_HAS(refusal([&] { writeMeasured(d, path); }), "case name 'a/b' cannot be used as a group name");
+  EXPECT_HAS(refusal([&] { writeMeasured(d, path); }),
+             "case name 'a/b' cannot be used as a group name");
   EXPECT_FALSE(fs::exists(path));
 }
 
 // ------------------------------------------------------------------------------ CSV import
 TEST(CsvImport, ReadsEveryKindAndConvertsUnitsToSI) {
   const auto dir = tempDir("csv");
-  writeText(dir + "/probes.csv",
-            "# source: flume campaign 1\n"
-            "case,step,probe,fm [m],x [m],y [m],z [m],speed [cm/s],speed_std [cm/s],uncertainty [m/s]\n"
-            "slope11,1,030-080,41.0,0.30,0.80,41.0,112,11,0.027\n"
-            "slope11,2,030-080,41.0,0.30,0.80,41.0,145.5,14,0.03\n");
+  writeText(
+      dir + "/probes.csv",
+      "# source: flume campaign 1\n"
+      "case,step,probe,fm [m],x [m],y [m],z [m],speed [cm/s],speed_std [cm/s],uncertainty [m/s]\n"
+      "slope11,1,030-080,41.0,0.30,0.80,41.0,112,11,0.027\n"
+      "slope11,2,030-080,41.0,0.30,0.80,41.0,145.5,14,0.03\n");
   writeText(dir + "/heights.csv",
             "# kind: height_differences\n# spacing [mm]: 5\n# uncertainty [mm]: 2\n"
             "case,step,x [m],y [m],dz [mm]\n"
             "slope11,1,0.100,0.200,-10\n"
             "slope11,1,0.110,0.200,4\n"
             "slope11,1,0.100,0.205,1\n");
-  writeText(dir + "/counts.csv",
-            "case,step,threshold [Dn50],count,dn50 [mm]\nslope11,1,0.5,2,109\nslope11,2,0.5,7,109\n");
+  writeText(
+      dir + "/counts.csv",
+      "case,step,threshold [Dn50],count,dn50 [mm]\nslope11,1,0.5,2,109\nslope11,2,0.5,7,109\n");
   writeText(dir + "/sphere.csv",
-            "# case: settling\nparticle,time [ms],x [m],y [m],z [m],u [m/s],v [m/s],w [m/s],position_uncertainty [mm]\n"
+            "# case: settling\nparticle,time [ms],x [m],y [m],z [m],u [m/s],v [m/s],w "
+            "[m/s],position_uncertainty [mm]\n"
             "s1,0,0,0,1.0,0,0,0,1\ns1,100,0,0,0.95,0,0,-0.6,1\ns1,200,0,0,0.87,0,0,-0.9,1\n");
-  const MeasuredData d = importCsv({dir + "/probes.csv", dir + "/heights.csv", dir + "/counts.csv", dir + "/sphere.csv"});
+  const MeasuredData d = importCsv(
+      {dir + "/probes.csv", dir + "/heights.csv", dir + "/counts.csv", dir + "/sphere.csv"});
   EXPECT_EQ(d.source, "flume campaign 1");
   ASSERT_EQ(d.probes.size(), 2u);
   EXPECT_DOUBLE_EQ(*d.probes[1].meanSpeed, 1.455);
@@ -320,9 +343,12 @@ TEST(CsvImport, RefusesBadInputNamingFileLineColumnValueAndReason) {
              f + ":1: missing column 'y' (required for probe_velocities)");
   EXPECT_HAS(refuseCsv(head + "A,1,030-080,0.3,0.8,1,1.2\n"),
              f + ":2: 7 fields, the header (line 1) has 8 columns (shape mismatch)");
-  EXPECT_HAS(refuseCsv(head + "A,1,030-080,0.3,0.8,fast,1.2,0.03\n"), f + ":2: column 'z [m]': value 'fast' is not a number");
-  EXPECT_HAS(refuseCsv("case,step,probe,x [m],y [m],z [m],speed [m/s],depth [m]\n"), f + ":1: unknown column 'depth [m]'");
-  EXPECT_HAS(refuseCsv(head + "A,0,030-080,0.3,0.8,1,1.2,0.03\n"), f + ":2: column 'step': value '0': flow step must be an integer >= 1");
+  EXPECT_HAS(refuseCsv(head + "A,1,030-080,0.3,0.8,fast,1.2,0.03\n"),
+             f + ":2: column 'z [m]': value 'fast' is not a number");
+  EXPECT_HAS(refuseCsv("case,step,probe,x [m],y [m],z [m],speed [m/s],depth [m]\n"),
+             f + ":1: unknown column 'depth [m]'");
+  EXPECT_HAS(refuseCsv(head + "A,0,030-080,0.3,0.8,1,1.2,0.03\n"),
+             f + ":2: column 'step': value '0': flow step must be an integer >= 1");
   EXPECT_HAS(refuseCsv("case,step,probe,x [m],y [m],z [m],u [m/s],v [m/s]\n"),
              "missing column: the columns u, v, w go together");
   EXPECT_HAS(refuseCsv("a,b\n1,2\n"), f + ":1: cannot tell the record kind from the columns");
@@ -330,16 +356,19 @@ TEST(CsvImport, RefusesBadInputNamingFileLineColumnValueAndReason) {
   EXPECT_HAS(refuseCsv(head + "A,1,030-080,0.3,0.8,1,1.2,0.03\nA,1,030-080,0.3,0.8,1,1.3,0.03\n"),
              f + ":3: duplicate record: the same case, step and probe as " + f + ":2");
   // Particle series: time must increase within a series.
-  EXPECT_HAS(refuseCsv("case,particle,time [s],x [m],y [m],z [m]\nA,s,0.0,0,0,1\nA,s,0.2,0,0,1\nA,s,0.1,0,0,1\n"),
+  EXPECT_HAS(refuseCsv("case,particle,time [s],x [m],y [m],z "
+                       "[m]\nA,s,0.0,0,0,1\nA,s,0.2,0,0,1\nA,s,0.1,0,0,1\n"),
              f + ":4: column 'time [s]': value 0.1 s after 0.2 s: non-monotonic time");
   // Height differences: grid spacing stated, points on it.
   EXPECT_HAS(refuseCsv("case,step,x [m],y [m],dz [m]\nA,1,0,0,0\n"),
              f + ":1: height differences need the grid spacing");
-  EXPECT_HAS(refuseCsv("# spacing [m]: 0.005\ncase,step,x [m],y [m],dz [m]\nA,1,0,0,0\nA,1,0.0071,0,0\n"),
-             f + ":4: point (0.0071, 0) m is not on the grid of spacing 0.005 m");
+  EXPECT_HAS(
+      refuseCsv("# spacing [m]: 0.005\ncase,step,x [m],y [m],dz [m]\nA,1,0,0,0\nA,1,0.0071,0,0\n"),
+      f + ":4: point (0.0071, 0) m is not on the grid of spacing 0.005 m");
   EXPECT_HAS(refuseCsv("# spacing [s]: 0.005\ncase,step,x [m],y [m],dz [m]\nA,1,0,0,0\n"),
              f + ":1: # spacing: wrong unit 's'");
-  EXPECT_HAS(refusal([&] { importCsv({dir + "/missing.csv"}); }, ExitCode::Io), dir + "/missing.csv: cannot be opened");
+  EXPECT_HAS(refusal([&] { importCsv({dir + "/missing.csv"}); }, ExitCode::Io),
+             dir + "/missing.csv: cannot be opened");
 }
 
 // ------------------------------------------------------------------------------ metrics
@@ -369,10 +398,10 @@ TEST(Comparison, MetricsMatchHandValues) {
 TEST(Comparison, MatchesRecordsByKeyAndComparesGridsOnTheCommonLattice) {
   MeasuredData meas = sample(), sim = sample();
   sim.source = "sim";
-  sim.probes[0].meanSpeed = 1.12 + 0.027;       // +1 sigma
-  sim.probes[1].meanSpeed = 1.45 - 2 * 0.027;   // -2 sigma
-  sim.counts[0].count = 5;                      // +2 stones
-  sim.counts.pop_back();                        // one count record without a counterpart
+  sim.probes[0].meanSpeed = 1.12 + 0.027;      // +1 sigma
+  sim.probes[1].meanSpeed = 1.45 - 2 * 0.027;  // -2 sigma
+  sim.counts[0].count = 5;                     // +2 stones
+  sim.counts.pop_back();                       // one count record without a counterpart
   // The simulated grid starts one point earlier in x: measured (i, j) is simulated (i+1, j).
   auto& g = sim.heightDifferences[0];
   g.x0 = 0.095;

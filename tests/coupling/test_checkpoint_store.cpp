@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "TempDir.hpp"
 #include "armorflow/common/Error.hpp"
 #include "armorflow/coupling/CheckpointStore.hpp"
 #include "armorflow/coupling/DurableFile.hpp"
@@ -19,14 +20,12 @@ namespace fs = std::filesystem;
 
 namespace {
 std::string freshDir(const std::string& tag) {
-  const auto d = fs::temp_directory_path() / ("armorflow-ckpt-" + tag + "-" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d.string();
+  return armorflow::testing::freshTempDir("ckpt-" + tag);
 }
 std::vector<std::pair<std::string, std::string>> partsFor(int i) {
-  return {{"coupler", "coupler state " + std::to_string(i)},
-          {"dem_service", std::string(1000 + static_cast<std::size_t>(i), static_cast<char>('a' + i))}};
+  return {
+      {"coupler", "coupler state " + std::to_string(i)},
+      {"dem_service", std::string(1000 + static_cast<std::size_t>(i), static_cast<char>('a' + i))}};
 }
 std::size_t rows(const std::string& file, const std::string& path) {
   hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
@@ -50,7 +49,8 @@ bool linkExists(const std::string& file, const std::string& path) {
 TEST(CheckpointStore, ManifestNamesTheNewestKAndTheyLoadBack) {
   const std::string dir = freshDir("keep");
   CheckpointStore store(dir, 2);
-  for (int i = 1; i <= 3; ++i) store.write(static_cast<std::uint64_t>(10 * i), 0.1 * i, "two-way", partsFor(i));
+  for (int i = 1; i <= 3; ++i)
+    store.write(static_cast<std::uint64_t>(10 * i), 0.1 * i, "two-way", partsFor(i));
   ASSERT_EQ(store.entries().size(), 2u);
   EXPECT_EQ(store.entries()[0].id, "step-000000020");
   EXPECT_EQ(store.entries()[1].id, "step-000000030");
@@ -76,7 +76,8 @@ TEST(CheckpointStore, ManifestNamesTheNewestKAndTheyLoadBack) {
 TEST(CheckpointStore, DamagedNewestCheckpointFallsBackToThePreviousOne) {
   const std::string dir = freshDir("damaged");
   CheckpointStore store(dir, 3);
-  for (int i = 1; i <= 3; ++i) store.write(static_cast<std::uint64_t>(i), 0.1 * i, "settle", partsFor(i));
+  for (int i = 1; i <= 3; ++i)
+    store.write(static_cast<std::uint64_t>(i), 0.1 * i, "settle", partsFor(i));
   const fs::path newest = fs::path(dir) / "step-000000003" / "dem_service.state";
   {  // same size, one byte changed: only the CRC-32 tells
     std::fstream f(newest, std::ios::in | std::ios::out | std::ios::binary);
@@ -91,7 +92,8 @@ TEST(CheckpointStore, DamagedNewestCheckpointFallsBackToThePreviousOne) {
   ck = CheckpointStore::loadLatest(dir);
   EXPECT_EQ(ck.entry.id, "step-000000001");
   ASSERT_EQ(ck.skipped.size(), 2u);
-  EXPECT_NE(ck.skipped[1].find("coupler.state has 3 bytes, the manifest records 15"), std::string::npos)
+  EXPECT_NE(ck.skipped[1].find("coupler.state has 3 bytes, the manifest records 15"),
+            std::string::npos)
       << ck.skipped[1];
   fs::remove(fs::path(dir) / "step-000000001" / "coupler.state");
   try {
@@ -99,8 +101,10 @@ TEST(CheckpointStore, DamagedNewestCheckpointFallsBackToThePreviousOne) {
     FAIL() << "no intact checkpoint left";
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ExitCode::Io);
-    EXPECT_NE(std::string(e.what()).find("no intact checkpoint in " + dir), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("coupler.state is missing"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no intact checkpoint in " + dir), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("coupler.state is missing"), std::string::npos)
+        << e.what();
   }
   fs::remove_all(dir);
 }
@@ -111,7 +115,8 @@ TEST(CheckpointStore, InterruptedWritesAreNeverNamedAndAreCleanedUp) {
     CheckpointStore::loadLatest(dir);
     FAIL() << "an empty directory has no checkpoint";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("manifest.yaml does not exist"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("manifest.yaml does not exist"), std::string::npos)
+        << e.what();
   }
   CheckpointStore store(dir, 3);
   store.write(5, 0.5, "two-way", partsFor(1));
@@ -190,7 +195,8 @@ TEST(RunOutput, ResumedOutputKeepsWhatTheCheckpointRecordedAndContinues) {
   std::ifstream x(dir + "/results.xmf");
   std::stringstream ss;
   ss << x.rdbuf();
-  EXPECT_NE(ss.str().find("results.h5:/snapshots/000000/cfd/porosity"), std::string::npos) << ss.str();
+  EXPECT_NE(ss.str().find("results.h5:/snapshots/000000/cfd/porosity"), std::string::npos)
+      << ss.str();
   EXPECT_NE(ss.str().find("<Time Value=\"0.9"), std::string::npos) << ss.str();
   EXPECT_EQ(ss.str().find("<Time Value=\"0.8"), std::string::npos) << ss.str();
   // A checkpoint that records more than the file holds is refused, naming both counts.
@@ -201,7 +207,9 @@ TEST(RunOutput, ResumedOutputKeepsWhatTheCheckpointRecordedAndContinues) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ExitCode::Io);
-    EXPECT_NE(std::string(e.what()).find("has 9 rows, the checkpoint records 50"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("has 9 rows, the checkpoint records 50"),
+              std::string::npos)
+        << e.what();
   }
   fs::remove_all(dir);
 }

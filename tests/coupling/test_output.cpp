@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "TempDir.hpp"
 #include "armorflow/coupling/RunOutput.hpp"
 
 using namespace armorflow;
@@ -39,8 +40,10 @@ void writeTypicalSnapshot(RunOutput& out, const GridSpec& g, std::size_t particl
   const std::size_t cells = g.cellCount();
   std::vector<NamedArray> dem, cfd;
   for (const char* name : {"position", "velocity", "angular_velocity", "force", "torque"})
-    dem.push_back({name, "SI", "particle", {particles, 3}, std::vector<double>(3 * particles, i), {}});
-  dem.push_back({"orientation", "1", "particle", {particles, 4}, std::vector<double>(4 * particles, 1), {}});
+    dem.push_back(
+        {name, "SI", "particle", {particles, 3}, std::vector<double>(3 * particles, i), {}});
+  dem.push_back(
+      {"orientation", "1", "particle", {particles, 4}, std::vector<double>(4 * particles, 1), {}});
   dem.push_back({"radius", "m", "particle", {particles}, std::vector<double>(particles, 0.02), {}});
   dem.push_back({"id", "1", "particle", {particles}, {}, std::vector<std::uint64_t>(particles, 7)});
   dem.push_back({"porosity", "1", "cell", {cells}, std::vector<double>(cells, 0.9), {}});
@@ -55,17 +58,12 @@ void writeTypicalSnapshot(RunOutput& out, const GridSpec& g, std::size_t particl
 }
 
 std::string tempRunDir(const std::string& tag) {
-  const auto dir = (std::filesystem::temp_directory_path() /
-                    ("armorflow-out-" + tag + "-" + std::to_string(::getpid()))).string();
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
+  return armorflow::testing::freshTempDir("out-" + tag);
 }
 }  // namespace
 
 TEST(RunOutput, SeriesProbesAndSnapshotsReadBackAfterEachInterval) {
-  const auto dir = (std::filesystem::temp_directory_path() / ("armorflow-out-" + std::to_string(::getpid()))).string();
-  std::filesystem::create_directories(dir);
+  const auto dir = tempRunDir("series");
   GridSpec g;
   g.counts = {3, 2, 2};
   RunOutput out(dir, "t", g, "run: {name: t}\n");
@@ -151,13 +149,16 @@ TEST(RunOutput, SnapshotsShareRepeatedLayoutsAndTheXdmfListsEachInOrder) {
   };
   for (std::size_t p = x.find(open); p != std::string::npos; p = x.find(open, p + 1))
     seen.push_back(between(p, "results.h5:/snapshots/", "/dem/position") + ":" +
-                   between(p, "NumberOfElements=\"", "\"") + "@" + between(p, "<Time Value=\"", "\""));
-  const std::vector<std::string> expected = {"000000:2@0.01", "000001:2@0.02", "000002:3@0.029999999999999999",
-                                             "000003:2@0.040000000000000001", "000004:2@0.050000000000000003"};
+                   between(p, "NumberOfElements=\"", "\"") + "@" +
+                   between(p, "<Time Value=\"", "\""));
+  const std::vector<std::string> expected = {
+      "000000:2@0.01", "000001:2@0.02", "000002:3@0.029999999999999999",
+      "000003:2@0.040000000000000001", "000004:2@0.050000000000000003"};
   EXPECT_EQ(seen, expected) << x;
   // Every snapshot's fluid block, each with the two porosities told apart.
   std::size_t fluidBlocks = 0;
-  for (std::size_t p = 0; (p = x.find("<Grid Name=\"fluid\" GridType=\"Uniform\">", p)) != std::string::npos; ++p)
+  for (std::size_t p = 0;
+       (p = x.find("<Grid Name=\"fluid\" GridType=\"Uniform\">", p)) != std::string::npos; ++p)
     ++fluidBlocks;
   EXPECT_EQ(fluidBlocks, 5u);
   EXPECT_NE(x.find("results.h5:/snapshots/000004/cfd/porosity"), std::string::npos);
@@ -188,8 +189,8 @@ TEST(RunOutput, HeapStaysBoundedOverManySnapshots) {
   const std::size_t after = mallinfo2().arena;
   const std::size_t xdmfBytes = std::filesystem::file_size(out.xdmfPath());
   std::cout << "heap " << before / 1024 << " KiB after 20 snapshots, " << after / 1024
-            << " KiB after 120 (+" << static_cast<double>(after - before) / 1024 << " KiB); results.xmf "
-            << xdmfBytes / 1024 << " KiB\n";
+            << " KiB after 120 (+" << static_cast<double>(after - before) / 1024
+            << " KiB); results.xmf " << xdmfBytes / 1024 << " KiB\n";
   EXPECT_EQ(out.snapshotCount(), 120u);
   EXPECT_EQ(out.layoutCount(), 1u);
   EXPECT_GT(xdmfBytes, 120u * 3072);  // the index on disk does grow (about 3 KiB per snapshot)

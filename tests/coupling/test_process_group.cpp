@@ -7,6 +7,7 @@
 
 #include <filesystem>
 
+#include "TempDir.hpp"
 #include "armorflow/coupling/ProcessGroup.hpp"
 
 using namespace armorflow::coupling;
@@ -14,8 +15,7 @@ using namespace std::chrono_literals;
 
 namespace {
 std::string logIn(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("armorflow-pg-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
+  static const std::filesystem::path dir = armorflow::testing::freshTempDir("pg");
   return (dir / (name + ".log")).string();
 }
 }  // namespace
@@ -27,8 +27,8 @@ TEST(ProcessGroup, ChildExitingWithAnErrorByItselfIsNamedWithItsCodeAndLog) {
   g.stopAll(5000ms);
   const auto failed = g.failedChild();
   ASSERT_TRUE(failed.has_value());
-  EXPECT_EQ(*failed, "bad (pid " + std::to_string(g.child(i).pid) + ") exited with code 3 after the run; its log: " +
-                         logIn("bad"));
+  EXPECT_EQ(*failed, "bad (pid " + std::to_string(g.child(i).pid) +
+                         ") exited with code 3 after the run; its log: " + logIn("bad"));
 }
 
 TEST(ProcessGroup, ChildKilledByASignalItDidNotGetFromStopAllIsNamed) {
@@ -45,7 +45,8 @@ TEST(ProcessGroup, ChildrenExitingWithZeroOrStoppedByStopAllAreNotFailures) {
   ProcessGroup g;
   g.launch("ok", {"/bin/sh", "-c", "exit 0"}, logIn("ok2"));
   // Exits 3 on SIGTERM: stopped by stopAll after the grace, its exit code does not count.
-  g.launch("slow", {"/bin/sh", "-c", "trap 'exit 3' TERM; while :; do sleep 0.05; done"}, logIn("slow"));
+  g.launch("slow", {"/bin/sh", "-c", "trap 'exit 3' TERM; while :; do sleep 0.05; done"},
+           logIn("slow"));
   g.stopAll(300ms);
   EXPECT_EQ(g.exitCodes(), (std::vector<int>{0, 3}));
   EXPECT_FALSE(g.failedChild().has_value()) << *g.failedChild();

@@ -10,6 +10,7 @@
 
 #include <unistd.h>
 
+#include "TempDir.hpp"
 #include "armorflow/common/Config.hpp"
 #include "armorflow/common/Error.hpp"
 #include "armorflow/dem/ClumpTemplates.hpp"
@@ -224,9 +225,9 @@ TEST(RevetmentBuild, UnsettledBuildNamesWhereItsFastestStoneIs) {
   s.length = 0.3;
   s.settleMaxTime = 0.05;
   Scene scene;
-  testing::internal::CaptureStderr();
+  ::testing::internal::CaptureStderr();
   const RevetmentReport r = buildRevetment(s, scene);
-  const std::string err = testing::internal::GetCapturedStderr();
+  const std::string err = ::testing::internal::GetCapturedStderr();
   EXPECT_FALSE(r.settled);
   EXPECT_NE(err.find("revetment did not settle within revetment.settle.max_time = 0.05 s"),
             std::string::npos)
@@ -242,8 +243,7 @@ TEST(RevetmentBuild, UnsettledBuildNamesWhereItsFastestStoneIs) {
 // whole section and binary, docs/revetment.md.)
 TEST(RevetmentBuild, CacheGivesTheSettledStateBitForBit) {
   namespace fs = std::filesystem;
-  const auto dir = fs::temp_directory_path() / ("armorflow-revcache-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
+  const fs::path dir = armorflow::testing::freshTempDir("revcache");
   RevetmentSettings s = smallRevetment();
   s.length = 0.3;  // about 20 stones: the test builds twice
   s.cacheFile = (dir / "sub" / "small.state").string();

@@ -14,10 +14,16 @@
 #include <thread>
 #include <vector>
 
+#include "TempDir.hpp"
+
 namespace armorflow::testing {
 
-inline std::string bin(const std::string& name) { return std::string(ARMORFLOW_BINARY_DIR) + "/bin/" + name; }
-inline std::string src(const std::string& rel) { return std::string(ARMORFLOW_SOURCE_DIR) + "/" + rel; }
+inline std::string bin(const std::string& name) {
+  return std::string(ARMORFLOW_BINARY_DIR) + "/bin/" + name;
+}
+inline std::string src(const std::string& rel) {
+  return std::string(ARMORFLOW_SOURCE_DIR) + "/" + rel;
+}
 
 inline std::string readFile(const std::string& path) {
   std::ifstream in(path);
@@ -26,13 +32,7 @@ inline std::string readFile(const std::string& path) {
   return s.str();
 }
 
-inline std::string tempDir(const std::string& tag) {
-  auto p = std::filesystem::temp_directory_path() /
-           ("armorflow-it-" + tag + "-" + std::to_string(::getpid()));
-  std::filesystem::remove_all(p);
-  std::filesystem::create_directories(p);
-  return p.string();
-}
+inline std::string tempDir(const std::string& tag) { return freshTempDir("it-" + tag); }
 
 struct Proc {
   pid_t pid = -1;

@@ -40,6 +40,7 @@
 #include <sstream>
 #include <string>
 #include <vector>
+#include "TempDir.hpp"
 
 namespace fs = std::filesystem;
 
@@ -117,14 +118,13 @@ TEST(SolverSwap, AnalyticCfdDrivesTheDem) {
       << "the swapped solver needs Debian packages: apt-get install python3-zmq python3-protobuf "
          "python3-yaml python3-h5py protobuf-compiler";
 
-  const fs::path dir = fs::temp_directory_path() / ("armorflow-swap-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = armorflow::testing::freshTempDir("swap");
   const fs::path runDir = dir / "run";
   std::ostringstream cmdStream;  // (an ostringstream avoids a GCC 12 -Wrestrict false positive)
   cmdStream << "'" << (bin / "armorflow").string() << "' run '" << cfg.string() << "' --out '"
             << runDir.string() << "' --set services.cfd.program=\"/usr/bin/python3 " << cfd.string()
-            << "\" > '" << (dir / "stdout").string() << "' 2> '" << (dir / "stderr").string() << "'";
+            << "\" > '" << (dir / "stdout").string() << "' 2> '" << (dir / "stderr").string()
+            << "'";
   const std::string cmd = cmdStream.str();
   const int rc = run(cmd);
   const std::string err = readAll(dir / "stderr");

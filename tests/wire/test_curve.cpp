@@ -17,6 +17,7 @@
 #include <fstream>
 #include <thread>
 
+#include "TempDir.hpp"
 #include "armorflow/common/CurveKeyFile.hpp"
 #include "armorflow/common/Error.hpp"
 #include "armorflow/wire/AccessLog.hpp"
@@ -32,11 +33,7 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string tempDir(const std::string& tag) {
-  const fs::path p =
-      fs::temp_directory_path() / ("armorflow-curve-" + tag + "-" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p.string();
+  return armorflow::testing::freshTempDir("curve-" + tag);
 }
 
 void writeText(const std::string& path, const std::string& text, mode_t mode = 0644) {
@@ -136,8 +133,11 @@ TEST(CurveKeys, BadKeyFilesAreRefusedNamingFileLineAndValue) {
   // '#' is a Z85 character, but never the first of a key (84 x 85^4 > 2^32): a word starting
   // with '#' is a comment, one containing '#' may be a key.
   EXPECT_FALSE(isZ85Key("#" + kp.publicKey.substr(1)));
+  // A key with a '#' inside that differs from kp's: kp's own key may already hold a '#' at a
+  // given place (1 in 85), so the '#' goes at its first place after the first that holds none.
   std::string hashKey = kp.publicKey;
-  hashKey[1] = '#';
+  hashKey[hashKey.find_first_not_of('#', 1)] = '#';
+  ASSERT_NE(hashKey, kp.publicKey);
   ASSERT_TRUE(isZ85Key(hashKey));
   writeText(dir + "/auth", "# admitted couplers\n#" + kp.publicKey.substr(1) + " commented out\n" +
                                kp.publicKey + " coupler on host a\n" + hashKey + "\n");
