@@ -9,6 +9,7 @@
 #include "armorflow/common/Error.hpp"
 #include "armorflow/fluid/DragLaws.hpp"
 #include "armorflow/fluid/ForceLaws.hpp"
+#include "armorflow/fluid/GridDerivatives.hpp"
 #include "armorflow/fluid/OptionalForceRegistry.hpp"
 #include "armorflow/fluid/ParticleForceModel.hpp"
 
@@ -206,6 +207,42 @@ TEST(ForceModel, BedLiftInLinearShearOnTheGrid) {
   ParticleForceModel off(s);
   off.compute(flow, p, 0.0, 1e-3, f);
   EXPECT_EQ(f[0].bedLift, Vec3::Zero());
+  // With the Saffman-Mei lift on too, its vorticity comes from the bed lift's gradient: the lift
+  // is bit for bit the one the lift alone gives (the field differenced once, not twice).
+  s.lift.enabled = true;
+  ParticleForceModel liftOnly(s);
+  liftOnly.compute(flow, p, 0.0, 1e-3, f);
+  const Vec3 saffman = f[0].lift;
+  ASSERT_GT(saffman.norm(), 0.0);
+  s.bedLift.enabled = true;
+  ParticleForceModel both(s);
+  both.compute(flow, p, 0.0, 1e-3, f);
+  EXPECT_EQ(f[0].lift, saffman);
+  EXPECT_NEAR(f[0].bedLift.z(), 0.25 * expected, 1e-12 * expected);
+}
+
+TEST(GridDerivatives, VorticityFromTheGradientIsTheDifferencedCurl) {
+  // u = (y², x z, x y): curl u = (x − x, 0 − y, z − 2y) = (0, −y, z − 2y). Central differences are
+  // exact for a quadratic field, so interior cells match it (1e-12); the curl of the differenced
+  // gradient is the differenced curl bit for bit in every cell, boundary cells included.
+  FlowField flow = quiescent(5, 6, 7, 0.1);
+  for (int k = 0; k < 7; ++k)
+    for (int j = 0; j < 6; ++j)
+      for (int i = 0; i < 5; ++i) {
+        const Vec3 x = flow.grid.cellCentre(i, j, k);
+        flow.velocity[flow.grid.index(i, j, k)] = Vec3(x.y() * x.y(), x.x() * x.z(), x.x() * x.y());
+      }
+  const auto direct = cellVorticity(flow.grid, flow.velocity);
+  const auto fromGradient = cellVorticity(cellVelocityGradient(flow.grid, flow.velocity));
+  ASSERT_EQ(fromGradient.size(), direct.size());
+  for (std::size_t n = 0; n < direct.size(); ++n) EXPECT_EQ(fromGradient[n], direct[n]) << n;
+  for (int k = 1; k < 6; ++k)
+    for (int j = 1; j < 5; ++j)
+      for (int i = 1; i < 4; ++i) {
+        const Vec3 x = flow.grid.cellCentre(i, j, k);
+        const Vec3 w = direct[flow.grid.index(i, j, k)];
+        EXPECT_NEAR((w - Vec3(0, -x.y(), x.z() - 2 * x.y())).norm(), 0.0, 1e-12);
+      }
 }
 
 TEST(ForceModel, PressureGradientFromPressureField) {

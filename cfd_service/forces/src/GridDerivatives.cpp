@@ -57,6 +57,16 @@ std::vector<Vec3> cellVorticity(const GridSpec& grid, const std::vector<Vec3>& u
   return out;
 }
 
+Vec3 curlOf(const Eigen::Matrix3d& J) {
+  return Vec3(J(2, 1) - J(1, 2), J(0, 2) - J(2, 0), J(1, 0) - J(0, 1));
+}
+
+std::vector<Vec3> cellVorticity(const std::vector<Eigen::Matrix3d>& gradient) {
+  std::vector<Vec3> out(gradient.size());
+  for (std::size_t n = 0; n < gradient.size(); ++n) out[n] = curlOf(gradient[n]);
+  return out;
+}
+
 std::vector<Vec3> cellMaterialAcceleration(const GridSpec& grid, const std::vector<Vec3>& u,
                                            const std::vector<Vec3>& uOld, double dtOld) {
   std::vector<Vec3> out(grid.cellCount());

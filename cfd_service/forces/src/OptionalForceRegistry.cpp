@@ -127,9 +127,10 @@ constexpr std::array kOptionalForces{
     OptionalForceEntry{"lift", [](const ForceSettings& s) { return s.lift.enabled; },
                        [](ForceSettings& s, bool on) { s.lift.enabled = on; }, &applyLift,
                        "Saffman (1965) shear lift with the Mei (1992) finite-Re correction"},
-    OptionalForceEntry{"bed_lift", [](const ForceSettings& s) { return s.bedLift.enabled; },
-                       [](ForceSettings& s, bool on) { s.bedLift.enabled = on; }, &applyBedLift,
-                       "Wiberg-Smith (1985) high-Re lift from the shear across a stone, C_L = 0.2"},
+    OptionalForceEntry{
+        "bed_lift", [](const ForceSettings& s) { return s.bedLift.enabled; },
+        [](ForceSettings& s, bool on) { s.bedLift.enabled = on; }, &applyBedLift,
+        "Wiberg-Smith (1985) high-Re lift from the shear across a stone, C_L of Chepil (1958)"},
     OptionalForceEntry{"added_mass", [](const ForceSettings& s) { return s.addedMass.enabled; },
                        [](ForceSettings& s, bool on) { s.addedMass.enabled = on; }, &applyAddedMass,
                        "C_m rho V (Du/Dt - dv/dt), C_m = 0.5 by default"},

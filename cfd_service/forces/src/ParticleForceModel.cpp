@@ -122,9 +122,10 @@ void ParticleForceModel::compute(const FlowField& flow, const std::vector<Partic
       fields.pressureGradient = &fields.ownPressureGradient;
     }
   }
-  if (S.lift.enabled || S.rotationalDrag.enabled)
-    fields.vorticity = cellVorticity(grid, flow.velocity);
   if (S.bedLift.enabled) fields.velocityGradient = cellVelocityGradient(grid, flow.velocity);
+  if (S.lift.enabled || S.rotationalDrag.enabled)  // from the gradient if the bed lift made one
+    fields.vorticity = S.bedLift.enabled ? cellVorticity(fields.velocityGradient)
+                                         : cellVorticity(grid, flow.velocity);
   if (S.addedMass.enabled)
     fields.acceleration =
         cellMaterialAcceleration(grid, flow.velocity, flow.velocityOld, flow.dtOld);

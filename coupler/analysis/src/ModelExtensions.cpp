@@ -203,13 +203,17 @@ std::vector<Candidate> roughness(const config::Document& base) {
   return out;
 }
 
-// A lift family: `<family>.enabled` and `.coefficient` under coupling.forces; C_L = `law` is the
-// force law itself.
+// A lift family: `<family>.enabled` and `.coefficient` under coupling.forces; the coefficient's
+// schema default is the force law itself (one place defines it: the force settings).
 std::vector<Candidate> liftFamily(const config::Document& base, const std::string& family,
-                                  const std::string& summary, double law) {
+                                  const std::string& summary) {
   const auto schema = schemaOf(base);
   const std::string on = "coupling.forces." + family + ".enabled",
                     key = "coupling.forces." + family + ".coefficient";
+  const config::KeySpec* spec = schema.find(key);
+  if (!spec || !spec->def || !spec->def.IsScalar())
+    throw Error(ExitCode::Internal, "diagnosis: the schema has no default for " + key);
+  const double law = spec->def.as<double>();
   Candidate c;
   c.name = family;
   c.family = c.name;
@@ -244,15 +248,13 @@ std::vector<Candidate> liftFamily(const config::Document& base, const std::strin
 std::vector<Candidate> lift(const config::Document& base) {
   return liftFamily(base, "lift",
                     "Saffman (1965) / Mei (1992) shear lift on the stones times C_L "
-                    "(docs/forces.md)",
-                    1.0);
+                    "(docs/forces.md)");
 }
 
 std::vector<Candidate> bedLift(const config::Document& base) {
   return liftFamily(base, "bed_lift",
                     "Wiberg & Smith (1985) high-Re lift 1/2 rho C_L A (u_T^2 - u_B^2) on the "
-                    "stones (docs/forces.md)",
-                    0.2);
+                    "stones (docs/forces.md)");
 }
 
 std::vector<Candidate> addedMass(const config::Document& base) {
@@ -548,8 +550,8 @@ const std::vector<ExtensionFamily>& extensionRegistry() {
        "Saffman (1965) shear lift with Mei's (1992) correction, times C_L (docs/forces.md)", lift},
       {"bed_lift", "coupling.forces.bed_lift.enabled, .coefficient",
        "C_L in [0, 0.8], 0 = baseline", "stones (probes through the coupling)",
-       "Wiberg & Smith (1985) high-Re lift from the shear across a stone, C_L = 0.2 the law "
-       "(docs/forces.md)",
+       "Wiberg & Smith (1985) high-Re lift from the shear across a stone, C_L of Chepil (1958) "
+       "the law (docs/forces.md)",
        bedLift},
       {"added_mass", "coupling.forces.added_mass.enabled, .coefficient",
        "C_m in [0, 2], 0 = baseline", "stones (probes through the coupling)",
