@@ -8,6 +8,12 @@ percentage of the revetment's stones displaced by more than each threshold (the 
 the loose stones the build left outside the layer, where the report has them), one line per run
 and threshold. Writes OUT.png and OUT.csv (run, label, step, velocity, threshold_dn50, count,
 stones, percent). --velocities labels the steps (m/s, the section velocity v of the schedule).
+
+Runs given the same LABEL are an ensemble (e.g. the same config on layers of different
+dem.revetment.seed): the plot shows their median percentage per step with the band from the
+smallest to the largest member, and OUT-ensemble.csv holds, per label, step and threshold, the
+members that reached that step, the median, smallest and largest count and percent. One run of
+a layer says little about an onset: two layers of one config can differ as much as two models.
 Debian python only: python3-h5py, python3-numpy, python3-matplotlib.
 Exit codes: 0 success, 1 bad command line, 2 input missing or incomplete, 7 output not writable.
 """
@@ -63,14 +69,39 @@ def main(argv=None):
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     styles = ["-o", "--s", ":^", "-.d"]
     table = []
+    labels = list(dict.fromkeys(label for _, label, _ in runs))  # in the order given
+    groups = {label: [r for r in runs if r[1] == label] for label in labels}
     for r, (d, label, rows) in enumerate(runs):
-        thresholds = rows[0][1]
+        for j, th in enumerate(rows[0][1]):
+            for k, _, n, stones in rows:
+                x = vel[k - 1] if k - 1 < len(vel) else k
+                table.append([d, label, k, x, th, n[j], stones, round(100.0 * n[j] / max(stones, 1), 3)])
+    ensemble = []
+    for g, label in enumerate(labels):
+        members = groups[label]
+        thresholds = members[0][2][0][1]
+        if any(m[2][0][1] != thresholds for m in members):
+            sys.stderr.write(f"flume_compare: the runs labelled '{label}' have different thresholds "
+                             f"({', '.join(f'{m[0]}: {m[2][0][1]}' for m in members)}); expected the same\n")
+            return 2
+        steps = sorted({k for m in members for k, _, _, _ in m[2]})
         for j, th in enumerate(thresholds):
-            xs = [vel[k - 1] if k - 1 < len(vel) else k for k, _, _, _ in rows]
-            ps = [100.0 * n[j] / max(stones, 1) for _, _, n, stones in rows]
-            ax.plot(xs, ps, styles[j % len(styles)], color=f"C{r}", label=f"{label}, > {th:g} Dn50")
-            for (k, _, n, stones), x, p in zip(rows, xs, ps):
-                table.append([d, label, k, x, th, n[j], stones, round(p, 3)])
+            xs, med, lo, hi = [], [], [], []
+            for k in steps:
+                at = [(n[j], stones) for m in members for kk, _, n, stones in m[2] if kk == k]
+                counts = np.array([c for c, _ in at], dtype=float)
+                pct = np.array([100.0 * c / max(st, 1) for c, st in at])
+                x = vel[k - 1] if k - 1 < len(vel) else k
+                xs.append(x)
+                med.append(float(np.median(pct)))
+                lo.append(float(pct.min()))
+                hi.append(float(pct.max()))
+                ensemble.append([label, k, x, th, len(at), float(np.median(counts)), int(counts.min()),
+                                 int(counts.max()), round(med[-1], 3), round(lo[-1], 3), round(hi[-1], 3)])
+            name = f"{label}, > {th:g} Dn50" + (f" (median of {len(members)})" if len(members) > 1 else "")
+            ax.plot(xs, med, styles[j % len(styles)], color=f"C{g}", label=name)
+            if len(members) > 1:
+                ax.fill_between(xs, lo, hi, color=f"C{g}", alpha=0.12, linewidth=0)
     ax.set_xlabel("section velocity v (m/s)" if vel else "flow step")
     ax.set_ylabel("stones displaced (% of the layer)")
     ax.grid(alpha=0.3)
@@ -82,10 +113,15 @@ def main(argv=None):
             w = csv.writer(fh)
             w.writerow(["run", "label", "step", "velocity", "threshold_dn50", "count", "stones", "percent"])
             w.writerows(table)
+        with open(os.path.splitext(args.out)[0] + "-ensemble.csv", "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["label", "step", "velocity", "threshold_dn50", "members", "median_count",
+                        "min_count", "max_count", "median_percent", "min_percent", "max_percent"])
+            w.writerows(ensemble)
     except OSError as e:
         sys.stderr.write(f"flume_compare: cannot write {args.out}: {e}\n")
         return 7
-    print(f"flume_compare: {len(runs)} run(s) -> {args.out}")
+    print(f"flume_compare: {len(runs)} run(s) in {len(labels)} label(s) -> {args.out}")
     return 0
 
 

@@ -310,6 +310,34 @@ def main():
     rows = open(os.path.join(tmp, "compare.csv")).read().split("\n")[1:]
     want = [f"{tmp},synthetic,{k},{v},{t},0,2,0.0" for k, v in ((1, 1.0), (2, 1.4)) for t in (0.25, 0.5, 1.0)]
     check(sorted(x for x in rows if x) == sorted(want), f"flume_compare CSV rows {rows[:2]}... = {want[:2]}...")
+    # An ensemble: three runs under one label (the analysis above and two copies whose step-1
+    # layer counts are [1, 1, 0] and [2, 1, 1]): median, smallest and largest per threshold.
+    members = [tmp]
+    for i, counts in enumerate(([1, 1, 0], [2, 1, 1])):
+        m = os.path.join(tmp, f"member{i}")
+        os.makedirs(m, exist_ok=True)
+        shutil.copy(ana, os.path.join(m, "analysis.h5"))
+        with h5py.File(os.path.join(m, "analysis.h5"), "r+") as f:
+            f["steps/1/displaced_counts_layer"][...] = counts
+        members.append(m)
+    r = subprocess.run(["/usr/bin/python3", cmp_script, out_png] + [m + "=layers" for m in members]
+                       + [tmp + "=single", "--velocities", "1.0,1.4"], capture_output=True, text=True)
+    check(r.returncode == 0 and "4 run(s) in 2 label(s)" in r.stdout, f"flume_compare ensemble: exit 0 ({r.stdout.strip()} {r.stderr.strip()})")
+    ens = [x.split(",") for x in open(os.path.join(tmp, "compare-ensemble.csv")).read().split("\n")[1:] if x]
+    got = {(e[0], int(e[1]), float(e[3])): e[4:] for e in ens}
+    want = {("layers", 1, 0.25): ["3", "1.0", "0", "2", "50.0", "0.0", "100.0"],
+            ("layers", 1, 0.5): ["3", "1.0", "0", "1", "50.0", "0.0", "50.0"],
+            ("layers", 1, 1.0): ["3", "0.0", "0", "1", "0.0", "0.0", "50.0"],
+            ("layers", 2, 0.5): ["3", "0.0", "0", "0", "0.0", "0.0", "0.0"],
+            ("single", 1, 0.5): ["1", "0.0", "0", "0", "0.0", "0.0", "0.0"]}
+    check(len(ens) == 12 and all(got.get(k) == v for k, v in want.items()),
+          f"flume_compare ensemble rows {[(k, got.get(k)) for k in want]} == {want}")
+    with h5py.File(os.path.join(members[2], "analysis.h5"), "r+") as f:
+        f["steps/1/displaced_counts_layer"].attrs["thresholds"] = [0.3, 0.5, 1.0]
+    r = subprocess.run(["/usr/bin/python3", cmp_script, out_png] + [m + "=layers" for m in members],
+                       capture_output=True, text=True)
+    check(r.returncode == 2 and "labelled 'layers' have different thresholds" in r.stderr,
+          f"flume_compare ensemble of different thresholds: exit 2, named ({r.stderr.strip()})")
     r = subprocess.run(["/usr/bin/python3", cmp_script, out_png, os.path.join(tmp, "nothing")],
                        capture_output=True, text=True)
     check(r.returncode == 2 and "analysis.h5: missing" in r.stderr, f"flume_compare without analysis.h5: exit 2 ({r.stderr.strip()})")
