@@ -2,6 +2,7 @@
 // and a small built revetment that stays put under gravity with the paper's contact model.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -236,11 +237,79 @@ TEST(RevetmentBuild, UnsettledBuildNamesWhereItsFastestStoneIs) {
   EXPECT_NE(err.find(") m, in the layer"), std::string::npos) << err;
 }
 
+// Loose stones: without a toe wall and end walls, stones of a 1:1 slope roll onto the flume
+// floor, across it and off the reach's ends. Kept
+// (remove_loose_stones off), the layer has them outside it. Removed: the first trial is that
+// build, so at least its stones outside the layer go (and any a later round finds); the kept
+// stones are the planned ones less the removed, in order, with their masses; none is outside the
+// layer; they settle where the build that keeps the loose ones left them (median shift < 1 mm);
+// and a second build from the cache gives the same scene bit for bit, the same removed stones.
+TEST(RevetmentBuild, LooseStonesOnTheFloorAreRemoved) {
+  namespace fs = std::filesystem;
+  RevetmentSettings s = smallRevetment();
+  s.length = 0.3;
+  s.stoneCount = 45;  // twice what the layer holds: the rest spill over its foot
+  s.toeWallHeight = 0.0;
+  s.removeLooseStones = false;
+  const RevetmentGeometry geom(s);
+  Scene keep;
+  const RevetmentReport rk = buildRevetment(s, keep);
+  std::vector<std::size_t> outside;
+  for (std::size_t i = 0; i < rk.bodies.size(); ++i)
+    if (outsideLayer(s, geom, keep.bodies().position[rk.bodies[i]], rk.meanNominalDiameter))
+      outside.push_back(i);
+  std::printf("%zu of %zu stones outside the layer without removal\n", outside.size(),
+              rk.bodies.size());
+  ASSERT_GE(outside.size(), 1u) << "the test needs a build that leaves stones on the floor";
+  EXPECT_TRUE(rk.removedStones.empty());
+
+  s.removeLooseStones = true;
+  const fs::path dir = armorflow::testing::freshTempDir("revloose");
+  s.cacheFile = (dir / "loose.state").string();
+  Scene cut;
+  const RevetmentReport rc = buildRevetment(s, cut);
+  EXPECT_FALSE(rc.fromCache);
+  EXPECT_TRUE(rc.settled);
+  const auto& removed = rc.removedStones;
+  EXPECT_TRUE(std::includes(removed.begin(), removed.end(), outside.begin(), outside.end()));
+  ASSERT_EQ(rc.bodies.size(), rk.bodies.size() - removed.size());
+  double removedMass = 0.0;
+  for (std::size_t i : removed) removedMass += keep.bodies().mass[rk.bodies[i]];
+  EXPECT_NEAR(rc.removedMass, removedMass, 1e-12 * removedMass);
+  EXPECT_NEAR(rc.totalMass + rc.removedMass, rk.totalMass, 1e-9 * rk.totalMass);
+  std::vector<double> shift;
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < rk.bodies.size(); ++i) {
+    if (std::binary_search(removed.begin(), removed.end(), i)) continue;
+    const Vec3 p = cut.bodies().position[rc.bodies[k]];
+    EXPECT_FALSE(outsideLayer(s, geom, p, rc.meanNominalDiameter)) << "stone " << k;
+    EXPECT_EQ(cut.bodies().mass[rc.bodies[k]], keep.bodies().mass[rk.bodies[i]]) << "stone " << k;
+    shift.push_back((p - keep.bodies().position[rk.bodies[i]]).norm());
+    ++k;
+  }
+  std::nth_element(shift.begin(), shift.begin() + static_cast<long>(shift.size() / 2), shift.end());
+  std::printf("%zu removed; kept stones: median shift %.3f mm from the build that keeps them\n",
+              removed.size(), shift[shift.size() / 2] * 1e3);
+  EXPECT_LT(shift[shift.size() / 2], 1e-3);
+
+  Scene again;
+  const RevetmentReport ra = buildRevetment(s, again);
+  EXPECT_TRUE(ra.fromCache);
+  EXPECT_EQ(ra.removedStones, rc.removedStones);
+  EXPECT_EQ(ra.removedMass, rc.removedMass);
+  EXPECT_EQ(ra.bodies.size(), rc.bodies.size());
+  std::ostringstream a(std::ios::binary), b(std::ios::binary);
+  cut.save(a);
+  again.save(b);
+  EXPECT_EQ(a.str(), b.str());
+}
+
 // Build cache: the second build with the same cache file skips the settling and leaves the scene
 // bit for bit as the first (its whole saved state, and the state after 0.05 s more); a damaged
 // file is refused with a warning and the layer settled again, to the same state. (A file of
 // another layer is refused by Scene::restore's body checks; the DEM service keys the file by its
-// whole section and binary, docs/revetment.md.)
+// whole section and binary, docs/revetment.md.) Without loose stones, removing them (the default)
+// or not gives the same layer bit for bit.
 TEST(RevetmentBuild, CacheGivesTheSettledStateBitForBit) {
   namespace fs = std::filesystem;
   const fs::path dir = armorflow::testing::freshTempDir("revcache");
@@ -283,6 +352,15 @@ TEST(RevetmentBuild, CacheGivesTheSettledStateBitForBit) {
   EXPECT_EQ(stateOf(a), stateOf(c));
   Scene d;
   EXPECT_TRUE(buildRevetment(s, d).fromCache);
+  // No stone of this layer is outside it: the build that removes loose stones (the default) is
+  // bit for bit the build that keeps them (its trial scene is the layer).
+  ASSERT_TRUE(ra.removedStones.empty());
+  RevetmentSettings keepLoose = s;
+  keepLoose.removeLooseStones = false;
+  keepLoose.cacheFile.clear();
+  Scene e;
+  buildRevetment(keepLoose, e);
+  EXPECT_EQ(stateOf(a), stateOf(e));
   const auto pa = after(a), pd = after(d);
   for (std::size_t i = 0; i < pa.size(); ++i) EXPECT_EQ(pa[i], pd[i]) << "body " << i;
   fs::remove_all(dir);

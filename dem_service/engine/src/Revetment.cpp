@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <numeric>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <memory>
+#include <numeric>
 #include <sstream>
 #include <unordered_map>
 
@@ -261,9 +263,10 @@ double solidFraction(std::span<const Vec3> centres, std::span<const double> radi
 
 namespace {
 // Settled-state cache file: magic, version, FNV-1a 64 of the payload, payload length, payload.
-// Payload: the settling figures of the report, then Scene::save of the settled scene.
+// Payload: the settling figures of the report, the planned stones kept (count, indices), then
+// Scene::save of the settled scene.
 constexpr char kCacheMagic[8] = {'A', 'F', 'R', 'E', 'V', 'C', 'A', 'C'};
-constexpr std::uint32_t kCacheVersion = 1;
+constexpr std::uint32_t kCacheVersion = 2;  // 2: the removed stones and the kept list
 
 using binary::put;
 template <class T>
@@ -273,9 +276,18 @@ T getRaw(std::istream& in) {  // a short read leaves `in` failed: checked after 
   return v;
 }
 
-// True when the file was there, intact and matched the scene (then the scene holds the settled
-// state); a damaged or foreign file is reported and the build settles as without a cache.
-bool readSettledCache(const std::string& path, Scene& scene, RevetmentReport& rep,
+// The settled layer read from a cache file: the settling figures, which planned stones it holds
+// (the build may have removed some, RevetmentSettings::removeLooseStones) and the scene state.
+struct CachedBuild {
+  RevetmentReport figures;
+  std::vector<std::size_t> kept;
+  std::string sceneState;
+};
+
+// True when the file was there and intact (then `out` holds it); a damaged or foreign file is
+// reported and the build settles as without a cache. Whether the state fits the planned stones
+// is Scene::restore's check, made by the caller.
+bool readSettledCache(const std::string& path, std::size_t plannedStones, CachedBuild& out,
                       const Logger& log) {
   std::error_code ec;
   const auto bytes = std::filesystem::file_size(path, ec);
@@ -296,32 +308,34 @@ bool readSettledCache(const std::string& path, Scene& scene, RevetmentReport& re
   std::memcpy(&ver, all.data() + 8, 4);
   std::memcpy(&sum, all.data() + 12, 8);
   std::memcpy(&len, all.data() + 20, 8);
-  if (ver != kCacheVersion) return refuse("version " + std::to_string(ver));
+  if (ver != kCacheVersion)
+    return refuse("version " + std::to_string(ver) + ", expected " + std::to_string(kCacheVersion));
   if (len != all.size() - head) return refuse("truncated");
   const std::string payload = all.substr(head);
   if (fnv1a64(payload) != sum) return refuse("checksum mismatch");
   std::istringstream in(payload, std::ios::binary);
-  RevetmentReport r = rep;
+  RevetmentReport& r = out.figures;
   r.settled = getRaw<std::uint8_t>(in) != 0;
   r.settleTime = getRaw<double>(in);
   r.settleSteps = getRaw<std::int64_t>(in);
   r.settleTimeStep = getRaw<double>(in);
   r.maxSpeed = getRaw<double>(in);
   r.kineticEnergy = getRaw<double>(in);
-  if (!in) return refuse("truncated");
-  // Scene::restore checks the bodies, balls and walls against the scene and reads everything
-  // before it changes the scene: a refused file leaves the scene as planned.
-  try {
-    scene.restore(in);
-  } catch (const Error& e) {
-    return refuse(e.what());
+  const auto n = getRaw<std::uint64_t>(in);
+  if (!in || n > plannedStones) return refuse("truncated or of another plan");
+  out.kept.resize(static_cast<std::size_t>(n));
+  for (auto& k : out.kept) {
+    k = static_cast<std::size_t>(getRaw<std::uint64_t>(in));
+    if (k >= plannedStones || (&k != out.kept.data() && k <= *(&k - 1)))
+      return refuse("stone list of another plan");
   }
-  rep = r;
+  if (!in) return refuse("truncated");
+  out.sceneState = payload.substr(static_cast<std::size_t>(in.tellg()));
   return true;
 }
 
 void writeSettledCache(const std::string& path, const Scene& scene, const RevetmentReport& rep,
-                       const Logger& log) {
+                       const std::vector<std::size_t>& kept, const Logger& log) {
   std::ostringstream o(std::ios::binary);
   put(o, static_cast<std::uint8_t>(rep.settled ? 1 : 0));
   put(o, rep.settleTime);
@@ -329,6 +343,8 @@ void writeSettledCache(const std::string& path, const Scene& scene, const Revetm
   put(o, rep.settleTimeStep);
   put(o, rep.maxSpeed);
   put(o, rep.kineticEnergy);
+  put(o, static_cast<std::uint64_t>(kept.size()));
+  for (std::size_t k : kept) put(o, static_cast<std::uint64_t>(k));
   scene.save(o);
   const std::string payload = o.str();
   std::error_code ec;
@@ -354,37 +370,36 @@ void writeSettledCache(const std::string& path, const Scene& scene, const Revetm
     log.warning("revetment build cache " + path + ": could not be written (not kept)");
   }
 }
-}  // namespace
 
-RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene) {
-  return buildRevetment(s, scene, revetmentLogger());
-}
+// Where a stone's definition frame is: the plan's pose, or the pose a settled scene moved it to.
+struct Pose {
+  Vec3 position{0, 0, 0};
+  Quat orientation = Quat::Identity();
+};
 
-RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const Logger& log) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const RevetmentGeometry geom(s);
-  const RevetmentPlan plan = planRevetment(s, geom);
-
+void addWalls(const RevetmentGeometry& geom, Scene& scene) {
   for (const auto& p : geom.planes()) scene.addPlane(p.point, p.normal);
   for (const auto& t : geom.coreTriangles()) scene.addPolygon(t);
   for (const auto& q : geom.toeWall()) scene.addPolygon(q);
+}
 
-  RevetmentReport rep;
+// Adds the planned stones `which` at `poses` (one per entry of `which`) and fills the report's
+// body list and mass figures.
+void addStones(const std::vector<RigidShape>& shapes, const RevetmentPlan& plan,
+               const std::vector<std::size_t>& which, const std::vector<Pose>& poses, Scene& scene,
+               RevetmentReport& rep) {
+  rep.bodies.clear();
+  rep.ballCount = 0;
+  rep.totalMass = 0.0;
   double sumD = 0.0;
   std::vector<double> stoneMass;
-  for (std::size_t i = 0; i < plan.stones.size(); ++i) {
-    const PlannedStone& st = plan.stones[i];
-    std::vector<BallSpec> balls;
-    for (const auto& b : plan.templates[st.templateIndex].balls)
-      balls.push_back({b.centre * st.nominalDiameter, b.radius * st.nominalDiameter});
-    // The template is in its principal frame with the COM at 0, so the definition frame is the
-    // body frame up to the integration error of the octree (16 cells per radius: ≈ 0.1 %).
-    const RigidShape shape = RigidShape::clump(balls, s.density, 16);
-    rep.bodies.push_back(scene.addBody(shape, st.position, st.orientation));
-    rep.ballCount += balls.size();
-    stoneMass.push_back(shape.mass());
-    rep.totalMass += shape.mass();
-    sumD += st.nominalDiameter;
+  for (std::size_t k = 0; k < which.size(); ++k) {
+    const std::size_t i = which[k];
+    rep.bodies.push_back(scene.addBody(shapes[i], poses[k].position, poses[k].orientation));
+    rep.ballCount += plan.templates[plan.stones[i].templateIndex].balls.size();
+    stoneMass.push_back(shapes[i].mass());
+    rep.totalMass += shapes[i].mass();
+    sumD += plan.stones[i].nominalDiameter;
   }
   const double nStones = static_cast<double>(stoneMass.size());
   rep.meanMass = rep.totalMass / nStones;
@@ -392,22 +407,27 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
   for (double m : stoneMass) var += (m - rep.meanMass) * (m - rep.meanMass);
   rep.sdMass = std::sqrt(var / std::max(1.0, nStones - 1.0));
   rep.meanNominalDiameter = sumD / nStones;
+}
 
-  // Settle with the settling contact parameters, then restore the scene's model, step and time.
-  const ContactModel& prev = scene.contactModel();
-  const std::string prevName(prev.name());
-  const ContactParams prevStone = prev.stoneParams(), prevWall = prev.wallParams();
-  const bool prevRolling = prev.rollingResistance();
-  const double prevDt = scene.timeStep(), prevTime = scene.time();
-  const double prevDamping = scene.localDamping();
-  const int prevThreads = scene.threads();
-  if (s.threads > 0) scene.setThreads(s.threads);
+std::vector<Pose> plannedPoses(const RevetmentPlan& plan, const std::vector<std::size_t>& which) {
+  std::vector<Pose> out;
+  for (std::size_t i : which) out.push_back({plan.stones[i].position, plan.stones[i].orientation});
+  return out;
+}
+
+// The settling of the stones rep.bodies (RevetmentSettings: soft phase, stiffness ramp, final
+// parameters, then undamped), or with `fromRest` only the final-parameter phases (for stones
+// placed where a settled scene had them). Leaves the settling contact model, time step and
+// damping set; fills rep.settled, maxSpeed, kineticEnergy, settleTimeStep and returns the index
+// into rep.bodies of the fastest stone at the end.
+std::size_t settleStones(const RevetmentSettings& s, const RevetmentPlan& plan,
+                         const std::vector<std::size_t>& which, Scene& scene, RevetmentReport& rep,
+                         bool fromRest, const Logger& log) {
   const BodyArrays& bodies = scene.bodies();
-  std::vector<double> outer(plan.stones.size());
-  for (std::size_t i = 0; i < plan.stones.size(); ++i)
-    outer[i] =
-        plan.templates[plan.stones[i].templateIndex].outerRadius * plan.stones[i].nominalDiameter;
-  const long startSteps = scene.stepCount();
+  std::vector<double> outer(which.size());
+  for (std::size_t k = 0; k < which.size(); ++k)
+    outer[k] = plan.templates[plan.stones[which[k]].templateIndex].outerRadius *
+               plan.stones[which[k]].nominalDiameter;
   const auto useStiffness = [&](double factor) {
     ContactParams p = s.settleContact, w = s.settleWallContact;
     p.kn *= factor;
@@ -447,71 +467,249 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
     }
     return false;
   };
-  if (!s.cacheFile.empty() && readSettledCache(s.cacheFile, scene, rep, log)) {
-    rep.fromCache = true;
+  bool quiet = false;
+  if (fromRest) {
+    rep.settleTimeStep = useStiffness(1.0);
+    scene.setLocalDamping(s.settleLocalDamping);
+    quiet = runUntilQuiet(rep.settleTimeStep, 0.05, s.settleMaxTime);
   } else {
-  // The soft phase never goes below 1e6 N/m (softer contacts would overlap too much under the
-  // weight of the layer), nor above the final stiffness.
-  const double kFinal = std::max(s.settleContact.kn, s.settleWallContact.kn);
-  const double soft = std::clamp(std::max(s.settleSoftening, 1e6 / kFinal), 1e-6, 1.0);
-  rep.settleTimeStep = useStiffness(soft);
-  scene.setLocalDamping(s.settleLocalDamping);
-  // Settled = quiet at the end with the final parameters (and, when the settling was damped,
-  // without the damping); a soft phase that ends at its time limit is only logged.
-  bool quiet = runUntilQuiet(rep.settleTimeStep, 0.1, s.settleMaxTime);
-  if (soft < 1.0) {
-    if (!quiet)
-      log.info(std::string(fmt() << "revetment: soft settling phase ended at settle.max_time = "
-                                 << s.settleMaxTime << " s with the fastest stone at "
-                                 << rep.maxSpeed << " m/s; ramping the stiffness up"));
-    const int stages = std::max(1, s.settleRampStages);
-    for (int k = 1; k <= stages; ++k) {
-      const double dt = useStiffness(std::pow(soft, 1.0 - static_cast<double>(k) / stages));
-      scene.advance(std::max(1L, static_cast<long>(std::lround(s.settleRampTime / dt))));
+    // The soft phase never goes below 1e6 N/m (softer contacts would overlap too much under the
+    // weight of the layer), nor above the final stiffness.
+    const double kFinal = std::max(s.settleContact.kn, s.settleWallContact.kn);
+    const double soft = std::clamp(std::max(s.settleSoftening, 1e6 / kFinal), 1e-6, 1.0);
+    rep.settleTimeStep = useStiffness(soft);
+    scene.setLocalDamping(s.settleLocalDamping);
+    // Settled = quiet at the end with the final parameters (and, when the settling was damped,
+    // without the damping); a soft phase that ends at its time limit is only logged.
+    quiet = runUntilQuiet(rep.settleTimeStep, 0.1, s.settleMaxTime);
+    if (soft < 1.0) {
+      if (!quiet)
+        log.info(std::string(fmt() << "revetment: soft settling phase ended at settle.max_time = "
+                                   << s.settleMaxTime << " s with the fastest stone at "
+                                   << rep.maxSpeed << " m/s; ramping the stiffness up"));
+      const int stages = std::max(1, s.settleRampStages);
+      for (int k = 1; k <= stages; ++k) {
+        const double dt = useStiffness(std::pow(soft, 1.0 - static_cast<double>(k) / stages));
+        scene.advance(std::max(1L, static_cast<long>(std::lround(s.settleRampTime / dt))));
+      }
+      quiet = runUntilQuiet(scene.timeStep(), 0.05, s.settleMaxTime);
     }
-    quiet = runUntilQuiet(scene.timeStep(), 0.05, s.settleMaxTime);
   }
   if (s.settleLocalDamping > 0.0) {
     // Without the damping the layer must stay quiet (or become so) with the final parameters.
     scene.setLocalDamping(0.0);
     quiet = runUntilQuiet(scene.timeStep(), 0.05, s.settleMaxTime);
   }
-  scene.setLocalDamping(prevDamping);
   rep.settled = quiet;
-  rep.settleTime = scene.time() - prevTime;
-  rep.settleSteps = scene.stepCount() - startSteps;
-  if (!rep.settled) {
-    // Where the fastest stone is: a stone the build left on the flume floor beyond the layer's
-    // foot (or beyond the reach) rolls on while the layer itself is at rest.
-    const Vec3 p = bodies.position[rep.bodies[fastest]];
-    const double foot =
-        geom.toeY(p.x()) + s.layerThickness * std::sqrt(1.0 + s.slope * s.slope);
-    const double aboveCore = p.z() - geom.coreHeight(std::clamp(p.x(), 0.0, s.length), p.y());
-    const bool outside = aboveCore < rep.meanNominalDiameter &&
-                         (p.y() > foot || p.x() < 0.0 || p.x() > s.length);
-    log.warning(std::string(
-        fmt() << "revetment did not settle within revetment.settle.max_time = " << s.settleMaxTime
-              << " s: fastest stone " << rep.maxSpeed
-              << " m/s, expected below revetment.settle.speed = " << s.settleSpeed
-              << " m/s; that stone (body " << rep.bodies[fastest] << ") is at (" << p.x() << ", "
-              << p.y() << ", " << p.z() << ") m, "
-              << (outside ? "on the flume floor outside the layer (beyond its foot or the reach): "
-                            "the layer itself may be at rest"
-                          : "in the layer")));
+  return fastest;
+}
+
+}  // namespace
+
+bool outsideLayer(const RevetmentSettings& s, const RevetmentGeometry& geom, const Vec3& p,
+                  double dn50) {
+  const double x = std::clamp(p.x(), 0.0, s.length);
+  if (p.z() - geom.coreHeight(x, std::clamp(p.y(), 0.0, s.width)) >= dn50) return false;
+  const double foot = geom.toeY(x) + s.layerThickness * std::sqrt(1.0 + s.slope * s.slope);
+  return p.x() < -0.5 * dn50 || p.x() > s.length + 0.5 * dn50 || p.y() > foot + 0.5 * dn50;
+}
+
+RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene) {
+  return buildRevetment(s, scene, revetmentLogger());
+}
+
+RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const Logger& log) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const RevetmentGeometry geom(s);
+  const RevetmentPlan plan = planRevetment(s, geom);
+  std::vector<RigidShape> shapes;
+  for (const PlannedStone& st : plan.stones) {
+    std::vector<BallSpec> balls;
+    for (const auto& b : plan.templates[st.templateIndex].balls)
+      balls.push_back({b.centre * st.nominalDiameter, b.radius * st.nominalDiameter});
+    // The template is in its principal frame with the COM at 0, so the definition frame is the
+    // body frame up to the integration error of the octree (16 cells per radius: ≈ 0.1 %).
+    shapes.push_back(RigidShape::clump(balls, s.density, 16));
   }
-  scene.setContactModel(makeContactModel(prevName, prevStone, prevWall, prevRolling));
-  if (prevDt > 0.0) scene.setTimeStep(prevDt);
-  scene.setTime(prevTime);
-  scene.setThreads(prevThreads);
-  // The run continues from the saved state restored (the Verlet list rebuilt at the settled
-  // positions, the contact history carried over): exactly what a build from the cache gives, so
-  // a run does not depend on whether its layer was settled or read back.
-  {
-    std::stringstream settled(std::ios::in | std::ios::out | std::ios::binary);
-    scene.save(settled);
-    scene.restore(settled);
+  std::vector<std::size_t> all(plan.stones.size());
+  std::iota(all.begin(), all.end(), std::size_t{0});
+
+  // The scene's settings the settling keeps (and a trial scene copies), restored at the end.
+  const ContactModel& prev = scene.contactModel();
+  const std::string prevName(prev.name());
+  const ContactParams prevStone = prev.stoneParams(), prevWall = prev.wallParams();
+  const bool prevRolling = prev.rollingResistance();
+  const double prevDt = scene.timeStep(), prevTime = scene.time();
+  const double prevDamping = scene.localDamping();
+  const int prevThreads = scene.threads();
+  const int settleThreads = s.threads > 0 ? s.threads : prevThreads;
+
+  RevetmentReport rep;
+  std::vector<std::size_t> kept = all;
+  CachedBuild cached;
+  bool fromCache = false;
+  if (!s.cacheFile.empty() && readSettledCache(s.cacheFile, plan.stones.size(), cached, log)) {
+    // Scene::restore checks the bodies, balls and walls and reads everything before it changes
+    // the scene; a scratch scene built the same way takes the check, so a refused file leaves
+    // `scene` untouched (its stone list may differ from the plan's).
+    Scene scratch;
+    RevetmentReport scratchRep;
+    addWalls(geom, scratch);
+    addStones(shapes, plan, cached.kept, plannedPoses(plan, cached.kept), scratch, scratchRep);
+    try {
+      std::istringstream in(cached.sceneState, std::ios::binary);
+      scratch.restore(in);
+      fromCache = true;
+    } catch (const Error& e) {
+      log.warning("revetment build cache " + s.cacheFile + ": " + e.what() +
+                  "; settling the layer instead");
+    }
   }
-  if (!s.cacheFile.empty()) writeSettledCache(s.cacheFile, scene, rep, log);
+  if (fromCache) {
+    kept = cached.kept;
+    addWalls(geom, scene);
+    addStones(shapes, plan, kept, plannedPoses(plan, kept), scene, rep);
+    std::istringstream in(cached.sceneState, std::ios::binary);
+    scene.restore(in);
+    const RevetmentReport f = cached.figures;
+    rep.settled = f.settled;
+    rep.settleTime = f.settleTime;
+    rep.settleSteps = f.settleSteps;
+    rep.settleTimeStep = f.settleTimeStep;
+    rep.maxSpeed = f.maxSpeed;
+    rep.kineticEnergy = f.kineticEnergy;
+    std::set_difference(all.begin(), all.end(), kept.begin(), kept.end(),
+                        std::back_inserter(rep.removedStones));
+    for (std::size_t i : rep.removedStones) rep.removedMass += shapes[i].mass();
+    rep.fromCache = true;
+  } else {
+    std::size_t fastest = 0;
+    const long startSteps = scene.stepCount();
+    if (!s.removeLooseStones) {
+      addWalls(geom, scene);
+      addStones(shapes, plan, all, plannedPoses(plan, all), scene, rep);
+      scene.setThreads(settleThreads);
+      fastest = settleStones(s, plan, all, scene, rep, false, log);
+      rep.settleSteps = scene.stepCount() - startSteps;
+    } else {
+      // Settle the planned stones in a trial scene and keep those in the layer: a stone the build
+      // left on the flume floor outside the layer is not part of the revetment (a builder in the
+      // flume would not leave it there; in the flow it would roll off and count as displaced).
+      // The kept stones are placed where the trial had them (the rigid motion of each stone
+      // applied to its definition frame), at rest, and settle again with the final parameters
+      // in a new trial (the contact history is not carried over), until no stone is outside the
+      // layer or kMaxRounds trials; `scene` then takes the last trial's state, bit for bit.
+      constexpr int kMaxRounds = 4;
+      std::vector<Pose> poses = plannedPoses(plan, all);
+      std::vector<std::size_t> loose;
+      double looseMass = 0.0;
+      long trialSteps = 0;
+      double trialTime = prevTime;
+      std::unique_ptr<Scene> trial;
+      RevetmentReport trialRep;
+      for (int round = 0; round < kMaxRounds; ++round) {
+        trial = std::make_unique<Scene>();
+        trial->setGravity(scene.gravity());
+        trial->setSkin(scene.skin());
+        trial->setMaxOverlapRatio(scene.maxOverlapRatio());
+        trial->setThreads(settleThreads);
+        trial->setTime(trialTime);
+        addWalls(geom, *trial);
+        trialRep = RevetmentReport{};
+        addStones(shapes, plan, kept, poses, *trial, trialRep);
+        const std::vector<Vec3> x0 = trial->bodies().position;
+        const std::vector<Quat> q0 = trial->bodies().orientation;
+        fastest = settleStones(s, plan, kept, *trial, trialRep, round > 0, log);
+        trialSteps += trial->stepCount();
+        trialTime = trial->time();
+        const BodyArrays& tb = trial->bodies();
+        std::vector<std::size_t> stay, out;
+        std::vector<Pose> moved;
+        for (std::size_t k = 0; k < kept.size(); ++k) {
+          const std::size_t b = trialRep.bodies[k], i = kept[k];
+          if (outsideLayer(s, geom, tb.position[b], trialRep.meanNominalDiameter)) {
+            out.push_back(i);
+            continue;
+          }
+          const Quat r = (tb.orientation[b] * q0[b].conjugate()).normalized();
+          stay.push_back(i);
+          moved.push_back({tb.position[b] + r * (poses[k].position - x0[b]),
+                           (r * poses[k].orientation).normalized()});
+        }
+        if (out.empty()) break;
+        if (round + 1 == kMaxRounds) {
+          log.warning(std::string(
+              fmt() << "revetment: " << out.size()
+                    << " stones still came to rest outside the layer after " << kMaxRounds
+                    << " settling rounds (revetment.remove_loose_stones); they are kept"));
+          break;
+        }
+        double outMass = 0.0;
+        std::ostringstream ids;
+        for (std::size_t k = 0; k < out.size(); ++k) {
+          ids << (k ? ", " : "") << out[k];
+          outMass += shapes[out[k]].mass();
+        }
+        log.info(std::string(fmt()
+                             << "revetment: " << out.size() << " of " << kept.size()
+                             << " stone(s) (" << outMass
+                             << " kg) came to rest on the flume floor outside the layer "
+                                "and are removed (revetment.remove_loose_stones; planned "
+                                "stones "
+                             << ids.str() << "); the other " << stay.size() << " settle again"));
+        loose.insert(loose.end(), out.begin(), out.end());
+        looseMass += outMass;
+        kept = std::move(stay);
+        poses = std::move(moved);
+      }
+      // `scene` takes the last trial's settled state (same stones at the same start poses).
+      addWalls(geom, scene);
+      scene.setThreads(settleThreads);
+      addStones(shapes, plan, kept, poses, scene, rep);
+      {
+        std::stringstream state(std::ios::in | std::ios::out | std::ios::binary);
+        trial->save(state);
+        scene.restore(state);
+      }
+      rep.settled = trialRep.settled;
+      rep.maxSpeed = trialRep.maxSpeed;
+      rep.kineticEnergy = trialRep.kineticEnergy;
+      rep.settleTimeStep = trialRep.settleTimeStep;
+      rep.settleSteps = trialSteps;
+      std::sort(loose.begin(), loose.end());
+      rep.removedStones = loose;
+      rep.removedMass = looseMass;
+    }
+    rep.settleTime = scene.time() - prevTime;
+    if (!rep.settled) {
+      // Where the fastest stone is: a stone the build left on the flume floor beyond the layer's
+      // foot (or beyond the reach) rolls on while the layer itself is at rest.
+      const Vec3 p = scene.bodies().position[rep.bodies[fastest]];
+      const bool outside = outsideLayer(s, geom, p, rep.meanNominalDiameter);
+      log.warning(std::string(
+          fmt() << "revetment did not settle within revetment.settle.max_time = " << s.settleMaxTime
+                << " s: fastest stone " << rep.maxSpeed
+                << " m/s, expected below revetment.settle.speed = " << s.settleSpeed
+                << " m/s; that stone (body " << rep.bodies[fastest] << ") is at (" << p.x() << ", "
+                << p.y() << ", " << p.z() << ") m, "
+                << (outside ? "on the flume floor outside the layer (beyond its foot or the "
+                              "reach): the layer itself may be at rest"
+                            : "in the layer")));
+    }
+    scene.setContactModel(makeContactModel(prevName, prevStone, prevWall, prevRolling));
+    scene.setLocalDamping(prevDamping);
+    if (prevDt > 0.0) scene.setTimeStep(prevDt);
+    scene.setTime(prevTime);
+    scene.setThreads(prevThreads);
+    // The run continues from the saved state restored (the Verlet list rebuilt at the settled
+    // positions, the contact history carried over): exactly what a build from the cache gives,
+    // so a run does not depend on whether its layer was settled or read back.
+    {
+      std::stringstream settled(std::ios::in | std::ios::out | std::ios::binary);
+      scene.save(settled);
+      scene.restore(settled);
+    }
+    if (!s.cacheFile.empty()) writeSettledCache(s.cacheFile, scene, rep, kept, log);
   }
 
   // Layer porosity and thickness.
@@ -541,14 +739,17 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
         std::accumulate(top.begin(), top.end(), 0.0) / static_cast<double>(top.size());
   }
   rep.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  log.info(std::string(fmt() << "revetment: " << plan.stones.size() << " stones (" << rep.ballCount
-                             << " balls, " << rep.totalMass << " kg) settled "
-                             << (rep.settled ? "" : "NOT ") << "in " << rep.settleTime
-                             << " s simulated (" << rep.settleSteps << " steps), layer porosity "
-                             << rep.layerPorosity << " (full thickness " << rep.fullLayerPorosity
-                             << "), mean thickness " << rep.meanLayerThickness << " m, "
-                             << rep.wallSeconds << " s wall"
-                             << (rep.fromCache ? " (settled state from the build cache)" : "")));
+  log.info(std::string(
+      fmt() << "revetment: " << rep.bodies.size() << " stones (" << rep.ballCount << " balls, "
+            << rep.totalMass << " kg) settled " << (rep.settled ? "" : "NOT ") << "in "
+            << rep.settleTime << " s simulated (" << rep.settleSteps << " steps), layer porosity "
+            << rep.layerPorosity << " (full thickness " << rep.fullLayerPorosity
+            << "), mean thickness " << rep.meanLayerThickness << " m, " << rep.wallSeconds
+            << " s wall" << (rep.fromCache ? " (settled state from the build cache)" : "")
+            << (!rep.removedStones.empty()
+                    ? std::string(fmt() << "; " << rep.removedStones.size()
+                                        << " planned stone(s) removed from the flume floor")
+                    : std::string())));
   return rep;
 }
 

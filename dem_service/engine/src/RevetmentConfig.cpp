@@ -28,6 +28,9 @@ void declareRevetmentConfig(config::Schema& s) {
             "binary ($ARMORFLOW_CACHE_DIR, else ~/.cache/armorflow; docs/revetment.md)");
   s.number("toe_wall_height", d.toeWallHeight, 0.0, 5.0, "m",
            "height of the vertical toe wall along the foot of the layer (0: none)");
+  s.boolean("remove_loose_stones", d.removeLooseStones,
+            "remove the stones that come to rest on the flume floor outside the layer (beyond its "
+            "foot or the reach) during the build (docs/revetment.md)");
   s.number("layer_thickness", d.layerThickness, 0.01, 5.0, "m",
            "armour layer thickness normal to the slope (2 Dn50 = 0.218 m)");
   s.number("density", d.density, 1500.0, 3500.0, "kg/m3", "stone density (flume: 2300–2650)");
@@ -80,6 +83,7 @@ RevetmentSettings readRevetmentSettings(const config::Config& c) {
   s.rampDownstream = c.number(p + "ramp_downstream");
   s.endWalls = c.boolean(p + "end_walls");
   s.toeWallHeight = c.number(p + "toe_wall_height");
+  s.removeLooseStones = c.boolean(p + "remove_loose_stones");
   s.layerThickness = c.number(p + "layer_thickness");
   s.density = c.number(p + "density");
   s.grading.meanMass = c.number(p + "grading.mean_mass");

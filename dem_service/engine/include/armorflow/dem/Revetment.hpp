@@ -63,6 +63,11 @@ struct RevetmentReport {
   double kineticEnergy = 0.0;   // J, at the end
   double wallSeconds = 0.0;     // s, wall-clock time of plan + settle
   bool fromCache = false;       // the settled state came from RevetmentSettings::cacheFile
+  // Planned stones (indices into RevetmentPlan::stones, increasing) that came to rest on the flume
+  // floor outside the layer and were removed (RevetmentSettings::removeLooseStones), and their
+  // mass (kg); the figures above are of the stones kept.
+  std::vector<std::size_t> removedStones;
+  double removedMass = 0.0;
   RevetmentControlVolume controlVolume;  // inner part of the layer
   double layerPorosity = 0.0;            // [-], in controlVolume
   double fullLayerPorosity = 0.0;        // [-], normal distance 0 … layerThickness
@@ -71,9 +76,19 @@ struct RevetmentReport {
 
 // Adds the walls and the stones to `scene` and settles them. The scene's gravity is used (set it
 // before; the default is −9.81 m/s² in z); its contact model, time step and time are restored
-// afterwards (the settled state and contact history remain).
+// afterwards (the settled state and contact history remain). With removeLooseStones the planned
+// stones settle first in a trial scene and those that came to rest outside the layer
+// (outsideLayer) are left out of `scene`; the others are placed where the trial had them and
+// settle again with the final parameters.
 RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene);
 RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const Logger& log);
+
+// Whether a stone centred at p lies on the flume floor outside the layer: its centre less than
+// dn50 above the core or bottom, and beyond the reach (x < −dn50/2 or x > L + dn50/2) or farther
+// across than the layer's outer foot y = toe_y(x) + t √(1 + slope²) by more than dn50/2. The
+// criterion of the flume report's `loose_stones` (scripts/flume_report.py).
+bool outsideLayer(const RevetmentSettings& s, const RevetmentGeometry& geom, const Vec3& p,
+                  double dn50);
 
 // The default control volume: the full-section reach less one Dn50 at each end, the slope face
 // less one Dn50 at crest and toe, normal distance from 0.1 to 0.7 × layer thickness.

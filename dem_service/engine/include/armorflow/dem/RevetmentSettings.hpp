@@ -56,7 +56,10 @@ struct RevetmentSettings {
   // settling): the soft, ramp and final phases run damped, then a last phase without damping
   // checks that the layer stays quiet. 0: no damping.
   double settleLocalDamping = 0.7;
-  int threads = 1;                    // OpenMP threads while settling
+  int threads = 1;  // OpenMP threads while settling
+  // Remove the stones that come to rest on the flume floor outside the layer (Revetment.hpp,
+  // outsideLayer): a builder in the flume would not leave them there.
+  bool removeLooseStones = true;
   // Settled state cache: when the file exists and matches the planned stones, the settling is
   // skipped and the scene restored from it (bit for bit the state a build leaves); otherwise the
   // build settles and writes it (temporary file, then rename). Empty: no cache.

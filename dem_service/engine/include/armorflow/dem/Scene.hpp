@@ -54,7 +54,8 @@ class Scene {
   void setThreads(int threads);  // OpenMP threads (results do not depend on it)
   int threads() const { return threads_; }
   void setMaxOverlapRatio(double ratio) { maxOverlapRatio_ = ratio; }  // overlap / radius limit
-  void setTimeStep(double dt);                                         // s
+  double maxOverlapRatio() const { return maxOverlapRatio_; }
+  void setTimeStep(double dt);  // s
   double timeStep() const { return dt_; }
   double time() const { return time_; }  // s, simulated
   void setTime(double t) { time_ = t; }
