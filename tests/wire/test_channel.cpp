@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <thread>
 
+#include "TempDir.hpp"
 #include "armorflow/common/Error.hpp"
 #include "armorflow/wire/Channel.hpp"
 #include "armorflow/wire/PeerLink.hpp"
@@ -16,8 +17,11 @@ using namespace armorflow::wire;
 using namespace std::chrono_literals;
 
 namespace {
+// In a fresh directory of this test process, removed with it (TempDir.hpp): a socket file a
+// test leaves behind (a peer closed abruptly) goes too.
 std::string endpoint(const char* tag) {
-  return "ipc:///tmp/armorflow-test-" + std::to_string(::getpid()) + "-" + tag + ".sock";
+  static const std::string dir = armorflow::testing::freshTempDir("wire");
+  return "ipc://" + dir + "/" + tag + ".sock";
 }
 
 class FakeSolver : public SolverHandler {
@@ -87,8 +91,8 @@ TEST(ServiceLoop, FullSequenceAndShutdown) {
   setup.grid.counts = {2, 2, 2};
   EXPECT_EQ(link.request<SetupReply>(setup, 0, 0.0, "SetupReply").stableTimeStep, 1e-4);
   link.request<Ack>(TimeStep{1e-4, 1e-3, 1e-3, 10}, 0, 0.0, "Ack");
-  auto r = link.request<AdvanceReply>(Advance{Stage::TwoWay, 0.5, 1.0, true, {}, {}, {}, {}}, 1, 0.0,
-                                      "AdvanceReply");
+  auto r = link.request<AdvanceReply>(Advance{Stage::TwoWay, 0.5, 1.0, true, {}, {}, {}, {}}, 1,
+                                      0.0, "AdvanceReply");
   EXPECT_EQ(r.reachedTime, 0.5);
   link.request<Ack>(Shutdown{"done"}, 1, 0.5, "Ack");
   svc.t.join();
@@ -104,7 +108,8 @@ TEST(ServiceLoop, OutOfOrderRequestIsAnErrorNamingExpectedAndReceived) {
   PeerLink link(ctx, peer(ep));
   link.request<HelloReply>(Hello{"test", "1", Role::Dem}, 0, 0.0, "HelloReply");
   try {
-    link.request<AdvanceReply>(Advance{Stage::TwoWay, 1, 1, false, {}, {}, {}, {}}, 1, 0.0, "AdvanceReply");
+    link.request<AdvanceReply>(Advance{Stage::TwoWay, 1, 1, false, {}, {}, {}, {}}, 1, 0.0,
+                               "AdvanceReply");
     FAIL() << "expected the service to refuse";
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ExitCode::Peer);

@@ -9,6 +9,7 @@
 #include <limits>
 #include <thread>
 
+#include "TempDir.hpp"
 #include "armorflow/common/Error.hpp"
 #include "armorflow/wire/MessageLimit.hpp"
 #include "armorflow/wire/PeerLink.hpp"
@@ -19,8 +20,10 @@ using namespace armorflow::wire;
 using namespace std::chrono_literals;
 
 namespace {
+// In a fresh directory of this test process, removed with it (TempDir.hpp).
 std::string endpoint(const char* tag) {
-  return "ipc:///tmp/armorflow-test-" + std::to_string(::getpid()) + "-limit-" + tag + ".sock";
+  static const std::string dir = armorflow::testing::freshTempDir("wire-limit");
+  return "ipc://" + dir + "/" + tag + ".sock";
 }
 
 class CountingSolver : public SolverHandler {
