@@ -237,6 +237,27 @@ TEST(RevetmentBuild, UnsettledBuildNamesWhereItsFastestStoneIs) {
   EXPECT_NE(err.find(") m, in the layer"), std::string::npos) << err;
 }
 
+// outsideLayer: on the floor (centre < Dn50 above core or bottom) and beyond the layer's outer
+// foot y = toe_y(x) + t sqrt(1 + slope^2) by more than Dn50/2, or beyond the reach by more than
+// Dn50/2. smallRevetment: toe 0.45 m, t = 0.218 m, 1:1, so the foot is at 0.45 + 0.3083 m.
+TEST(RevetmentBuild, OutsideLayerIsTheReportsLooseStoneCriterion) {
+  RevetmentSettings s = smallRevetment();
+  s.rampUpstream = 0.2;
+  const RevetmentGeometry g(s);
+  const double dn = 0.1, foot = 0.45 + 0.218 * std::sqrt(2.0);
+  EXPECT_TRUE(outsideLayer(s, g, Vec3(0.4, foot + 0.051, 0.05), dn));
+  EXPECT_FALSE(outsideLayer(s, g, Vec3(0.4, foot + 0.049, 0.05), dn));
+  EXPECT_FALSE(outsideLayer(s, g, Vec3(0.4, foot + 0.3, 0.101), dn));  // not on the floor
+  EXPECT_TRUE(outsideLayer(s, g, Vec3(0.4, foot + 0.3, 0.099), dn));
+  EXPECT_TRUE(outsideLayer(s, g, Vec3(-0.051, 0.1, 0.05), dn));  // off the reach's ends
+  EXPECT_TRUE(outsideLayer(s, g, Vec3(0.651, 0.1, 0.05), dn));
+  // On the berm (0.3 m up) a stone is never outside; on the upstream ramp the section is scaled:
+  // at x = 0.1 the foot is at 0.5 * 0.45 + 0.3083 m.
+  EXPECT_FALSE(outsideLayer(s, g, Vec3(0.4, 0.05, 0.32), dn));
+  EXPECT_TRUE(outsideLayer(s, g, Vec3(0.1, 0.225 + 0.218 * std::sqrt(2.0) + 0.051, 0.05), dn));
+  EXPECT_FALSE(outsideLayer(s, g, Vec3(0.1, 0.225 + 0.218 * std::sqrt(2.0) + 0.049, 0.05), dn));
+}
+
 // Loose stones: without a toe wall and end walls, stones of a 1:1 slope roll onto the flume
 // floor, across it and off the reach's ends. Kept
 // (remove_loose_stones off), the layer has them outside it. Removed: the first trial is that
