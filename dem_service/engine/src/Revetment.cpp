@@ -409,6 +409,26 @@ void addStones(const std::vector<RigidShape>& shapes, const RevetmentPlan& plan,
   rep.meanNominalDiameter = sumD / nStones;
 }
 
+// The settling figures of `from` (a cached build's or a trial scene's) in `to`.
+void takeSettleFigures(const RevetmentReport& from, RevetmentReport& to) {
+  to.settled = from.settled;
+  to.settleTime = from.settleTime;
+  to.settleSteps = from.settleSteps;
+  to.settleTimeStep = from.settleTimeStep;
+  to.maxSpeed = from.maxSpeed;
+  to.kineticEnergy = from.kineticEnergy;
+}
+
+// The planned stones not kept (removed as loose) and their mass.
+void takeRemoved(const std::vector<std::size_t>& all, const std::vector<std::size_t>& kept,
+                 const std::vector<RigidShape>& shapes, RevetmentReport& rep) {
+  rep.removedStones.clear();
+  std::set_difference(all.begin(), all.end(), kept.begin(), kept.end(),
+                      std::back_inserter(rep.removedStones));
+  rep.removedMass = 0.0;
+  for (std::size_t i : rep.removedStones) rep.removedMass += shapes[i].mass();
+}
+
 std::vector<Pose> plannedPoses(const RevetmentPlan& plan, const std::vector<std::size_t>& which) {
   std::vector<Pose> out;
   for (std::size_t i : which) out.push_back({plan.stones[i].position, plan.stones[i].orientation});
@@ -571,16 +591,8 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
     addStones(shapes, plan, kept, plannedPoses(plan, kept), scene, rep);
     std::istringstream in(cached.sceneState, std::ios::binary);
     scene.restore(in);
-    const RevetmentReport f = cached.figures;
-    rep.settled = f.settled;
-    rep.settleTime = f.settleTime;
-    rep.settleSteps = f.settleSteps;
-    rep.settleTimeStep = f.settleTimeStep;
-    rep.maxSpeed = f.maxSpeed;
-    rep.kineticEnergy = f.kineticEnergy;
-    std::set_difference(all.begin(), all.end(), kept.begin(), kept.end(),
-                        std::back_inserter(rep.removedStones));
-    for (std::size_t i : rep.removedStones) rep.removedMass += shapes[i].mass();
+    takeSettleFigures(cached.figures, rep);
+    takeRemoved(all, kept, shapes, rep);
     rep.fromCache = true;
   } else {
     std::size_t fastest = 0;
@@ -601,8 +613,6 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
       // layer or kMaxRounds trials; `scene` then takes the last trial's state, bit for bit.
       constexpr int kMaxRounds = 4;
       std::vector<Pose> poses = plannedPoses(plan, all);
-      std::vector<std::size_t> loose;
-      double looseMass = 0.0;
       long trialSteps = 0;
       double trialTime = prevTime;
       std::unique_ptr<Scene> trial;
@@ -657,8 +667,6 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
                                 "and are removed (revetment.remove_loose_stones; planned "
                                 "stones "
                              << ids.str() << "); the other " << stay.size() << " settle again"));
-        loose.insert(loose.end(), out.begin(), out.end());
-        looseMass += outMass;
         kept = std::move(stay);
         poses = std::move(moved);
       }
@@ -671,14 +679,9 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
         trial->save(state);
         scene.restore(state);
       }
-      rep.settled = trialRep.settled;
-      rep.maxSpeed = trialRep.maxSpeed;
-      rep.kineticEnergy = trialRep.kineticEnergy;
-      rep.settleTimeStep = trialRep.settleTimeStep;
-      rep.settleSteps = trialSteps;
-      std::sort(loose.begin(), loose.end());
-      rep.removedStones = loose;
-      rep.removedMass = looseMass;
+      takeSettleFigures(trialRep, rep);
+      rep.settleSteps = trialSteps;  // of every round
+      takeRemoved(all, kept, shapes, rep);
     }
     rep.settleTime = scene.time() - prevTime;
     if (!rep.settled) {
