@@ -12,6 +12,7 @@ add_library(armorflow_dem
   src/ScenarioRegistry.cpp
   src/Scene.cpp
   src/SceneState.cpp
+  src/TiltTest.cpp
   src/TimeStep.cpp
   src/VerletList.cpp
   src/WallSet.cpp)

@@ -4,6 +4,7 @@ set(_dem_tests
   test_contact_laws
   test_collision
   test_incline
+  test_tilt
   test_mass_properties
   test_rigid_rotation
   test_energy

@@ -218,6 +218,37 @@ TEST(RevetmentBuild, SmallRevetmentSettlesAndStaysPut) {
   for (std::size_t b : r.bodies) EXPECT_EQ(again.bodies().position[b], before[b]);
 }
 
+// A run with rolling resistance (dem.contact.rolling_resistance) starts from a layer that settled
+// with it: the builder's settling contact model carries the flag with the contacts' μ_r. With
+// μ_r = 0 the flag changes nothing (bit for bit the layer without it); with μ_r = 0.5 the settled
+// layer is another one (before, the builder settled without rolling resistance whatever the run
+// used, so both were the same layer).
+TEST(RevetmentBuild, SettlesWithTheRollingResistanceOfTheRun) {
+  RevetmentSettings s = smallRevetment();
+  s.length = 0.3;
+  const auto build = [](const RevetmentSettings& settings, bool& settled) {
+    Scene scene;
+    const RevetmentReport r = buildRevetment(settings, scene);
+    settled = r.settled;
+    return scene.bodies().position;
+  };
+  bool settledPlain = false, settledZero = false, settledRolling = false;
+  const auto plain = build(s, settledPlain);
+  s.settleRollingResistance = true;  // μ_r = 0 in the default contacts
+  const auto zero = build(s, settledZero);
+  s.settleContact.muRoll = s.settleWallContact.muRoll = 0.5;
+  const auto rolling = build(s, settledRolling);
+  EXPECT_TRUE(settledPlain && settledZero && settledRolling);
+  ASSERT_EQ(zero.size(), plain.size());
+  ASSERT_EQ(rolling.size(), plain.size());
+  double moved = 0.0;
+  for (std::size_t b = 0; b < plain.size(); ++b) {
+    EXPECT_EQ(zero[b], plain[b]) << "stone " << b;
+    moved = std::max(moved, (rolling[b] - plain[b]).norm());
+  }
+  EXPECT_GT(moved, 1e-3) << "largest difference of a stone's position with and without μ_r";
+}
+
 // A build that does not settle says so, with where its fastest stone is: on the flume floor
 // outside the layer (the layer itself may be at rest) or in the layer. Stopped after 0.05 s the
 // stones are still falling onto the core: the fastest is in the layer.

@@ -18,6 +18,7 @@
 #include "armorflow/common/Log.hpp"
 #include "armorflow/dem/DemConfig.hpp"
 #include "armorflow/dem/PorosityConfig.hpp"
+#include "armorflow/dem/RevetmentConfig.hpp"
 #include "armorflow/fluid/ForceConfig.hpp"
 
 namespace armorflow::dem_service {
@@ -35,34 +36,6 @@ config::Schema demSectionSchema() {
   dem::declarePorosityConfig(p);
   s.merge(p);  // its keys are "porosity.*"
   return s;
-}
-// The settled-revetment cache file for this dem section: keyed by the section's YAML, the run's
-// gravity and this executable (path, size, modification time), so a rebuilt or other binary and
-// any changed DEM key settle anew. Folder: $ARMORFLOW_CACHE_DIR, else $XDG_CACHE_HOME/armorflow,
-// else $HOME/.cache/armorflow; "" when none of them is set.
-std::string revetmentCacheFile(const std::string& sectionYaml, const Vec3& gravity) {
-  std::string dir;
-  if (const char* e = std::getenv("ARMORFLOW_CACHE_DIR"); e && *e)
-    dir = e;
-  else if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x)
-    dir = std::string(x) + "/armorflow";
-  else if (const char* h = std::getenv("HOME"); h && *h)
-    dir = std::string(h) + "/.cache/armorflow";
-  else
-    return "";
-  std::ostringstream key;
-  key.precision(17);
-  key << sectionYaml << "\ngravity " << gravity.x() << ' ' << gravity.y() << ' ' << gravity.z();
-  std::error_code ec;
-  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (ec) return "";  // no way to tell this binary from another: no cache
-  const auto size = std::filesystem::file_size(exe, ec);
-  const auto mtime = std::filesystem::last_write_time(exe, ec);
-  if (ec) return "";
-  key << "\nexe " << exe.string() << ' ' << size << ' ' << mtime.time_since_epoch().count();
-  std::ostringstream name;
-  name << dir << "/revetment-" << std::hex << fnv1a64(key.str()) << ".state";
-  return name.str();
 }
 
 }  // namespace
@@ -140,7 +113,7 @@ SetupReply DemService::setup(const RunSetup& s) {
   dem::DemSettings settings = dem::readDemSettings(cfg);
   settings.gravity = s.gravity;  // the run's gravity is authoritative
   if (settings.scenario == "revetment" && cfg.boolean("revetment.cache"))
-    settings.buildCacheFile = revetmentCacheFile(s.solverConfigYaml, s.gravity);
+    settings.buildCacheFile = dem::revetmentCacheFile(s.solverConfigYaml, s.gravity);
   porosity_ = dem::readPorositySettings(cfg);
   model_ = std::make_unique<dem::DemModel>(settings);
   model_->setTime(s.startTime);

@@ -454,7 +454,7 @@ std::size_t settleStones(const RevetmentSettings& s, const RevetmentPlan& plan,
     p.ks *= factor;
     w.kn *= factor;
     w.ks *= factor;
-    scene.setContactModel(makeContactModel("linear", p, w, false));
+    scene.setContactModel(makeContactModel("linear", p, w, s.settleRollingResistance));
     const double dt = s.settleTimeStepFactor * scene.criticalTimeStep();
     scene.setTimeStep(dt);
     return dt;

@@ -1,6 +1,11 @@
 #include "armorflow/dem/RevetmentConfig.hpp"
 
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+
 #include "armorflow/common/Error.hpp"
+#include "armorflow/common/Hash.hpp"
 #include "armorflow/dem/DemSettings.hpp"
 #include "armorflow/dem/Revetment.hpp"
 #include "armorflow/dem/RevetmentGeometry.hpp"
@@ -115,6 +120,31 @@ RevetmentSettings readRevetmentSettings(const config::Config& c) {
   return s;
 }
 
+std::string revetmentCacheFile(const std::string& sectionYaml, const Vec3& gravity) {
+  std::string dir;
+  if (const char* e = std::getenv("ARMORFLOW_CACHE_DIR"); e && *e)
+    dir = e;
+  else if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x)
+    dir = std::string(x) + "/armorflow";
+  else if (const char* h = std::getenv("HOME"); h && *h)
+    dir = std::string(h) + "/.cache/armorflow";
+  else
+    return "";
+  std::ostringstream key;
+  key.precision(17);
+  key << sectionYaml << "\ngravity " << gravity.x() << ' ' << gravity.y() << ' ' << gravity.z();
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return "";  // no way to tell this binary from another: no cache
+  const auto size = std::filesystem::file_size(exe, ec);
+  const auto mtime = std::filesystem::last_write_time(exe, ec);
+  if (ec) return "";
+  key << "\nexe " << exe.string() << ' ' << size << ' ' << mtime.time_since_epoch().count();
+  std::ostringstream name;
+  name << dir << "/revetment-" << std::hex << fnv1a64(key.str()) << ".state";
+  return name.str();
+}
+
 #ifdef ARMORFLOW_DEM_HAS_REVETMENT
 // The core's scenario hook (ScenarioRegistry.hpp): settle with the DEM section's contact
 // parameters, gravity and threads.
@@ -124,6 +154,7 @@ SceneBuilder readRevetmentConfig(const config::Config& config) {
     RevetmentSettings s = base;
     s.settleContact = dem.stone;
     s.settleWallContact = dem.wall;
+    s.settleRollingResistance = dem.rollingResistance;
     s.threads = dem.threads;
     s.cacheFile = dem.buildCacheFile;
     scene.setGravity(dem.gravity);

@@ -46,6 +46,9 @@ struct RevetmentSettings {
   // parameters until it is quiet again.
   ContactParams settleContact{1.0e8, 1.0e8, 5.5, 0.4, 0.4, 0.0};      // stone–stone
   ContactParams settleWallContact{1.0e8, 1.0e8, 5.5, 0.4, 0.4, 0.0};  // stone–wall
+  // PFC rrlinear rolling resistance while settling (with the μ_r of the contacts above), so that
+  // a run with rolling resistance starts from a layer that settled with it.
+  bool settleRollingResistance = false;
   double settleSoftening = 0.01;  // [-], stiffness factor of the first phase
   int settleRampStages = 8;
   double settleRampTime = 0.02;       // s, simulated per stage
