@@ -249,6 +249,45 @@ TEST(RevetmentBuild, SettlesWithTheRollingResistanceOfTheRun) {
   EXPECT_GT(moved, 1e-3) << "largest difference of a stone's position with and without μ_r";
 }
 
+// Through the "revetment" scenario: `settle.rolling_resistance` (default true) lets the settling
+// use the run's rolling resistance; false settles without it (the stones seated first) and the
+// run then has it: bit for bit the layer of a run without rolling resistance, while the run's
+// contact model has it. With the default the layer is another one.
+TEST(RevetmentConfigTest, SettleRollingResistanceKeyDecidesTheSettlingContactModel) {
+  config::Schema full;
+  declareDemConfig(full);
+  const auto model = [&](bool rolling, bool settleRolling) {
+    const std::string yaml =
+        std::string("scenario: revetment\ncontact:\n  rolling_resistance: ") +
+        (rolling ? "true" : "false") +
+        "\n  stone: {kn: 1.0e8, ks: 1.0e8, mu: 5.5, mu_roll: 0.5}\n"
+        "  wall: {kn: 1.0e8, ks: 1.0e8, mu: 5.5, mu_roll: 0.5}\nrevetment:\n  length: 0.3\n"
+        "  crest_height: 0.3\n  toe_y: 0.45\n  balls_per_clump: 8\n  templates_per_shape: 2\n"
+        "  seed: 7\n  settle: {rolling_resistance: " +
+        (settleRolling ? "true" : "false") + "}\n";
+    const auto doc = config::Document::fromString(yaml);
+    config::validateOrThrow(doc, full);
+    return std::make_unique<DemModel>(readDemSettings(config::Config(doc, full)));
+  };
+  const auto plain = model(false, true);
+  const auto seatedFirst = model(true, false);
+  const auto withIt = model(true, true);
+  EXPECT_FALSE(plain->scene().contactModel().rollingResistance());
+  EXPECT_TRUE(seatedFirst->scene().contactModel().rollingResistance());
+  EXPECT_TRUE(withIt->scene().contactModel().rollingResistance());
+  const auto& p0 = plain->scene().bodies().position;
+  const auto& p1 = seatedFirst->scene().bodies().position;
+  const auto& p2 = withIt->scene().bodies().position;
+  ASSERT_EQ(p1.size(), p0.size());
+  ASSERT_EQ(p2.size(), p0.size());
+  double moved = 0.0;
+  for (std::size_t b = 0; b < p0.size(); ++b) {
+    EXPECT_EQ(p1[b], p0[b]) << "stone " << b;
+    moved = std::max(moved, (p2[b] - p0[b]).norm());
+  }
+  EXPECT_GT(moved, 1e-3);
+}
+
 // A build that does not settle says so, with where its fastest stone is: on the flume floor
 // outside the layer (the layer itself may be at rest) or in the layer. Stopped after 0.05 s the
 // stones are still falling onto the core: the fastest is in the layer.

@@ -74,6 +74,9 @@ void declareRevetmentConfig(config::Schema& s) {
   s.number("settle.local_damping", d.settleLocalDamping, 0.0, 0.99, "-",
            "Cundall's local damping while settling (then off, and the layer checked quiet "
            "without it); 0 = none");
+  s.boolean("settle.rolling_resistance", true,
+            "settle with the run's rolling resistance (dem.contact.rolling_resistance); false: "
+            "settle without it and switch it on for the run (stones seated first)");
 }
 
 RevetmentSettings readRevetmentSettings(const config::Config& c) {
@@ -150,11 +153,12 @@ std::string revetmentCacheFile(const std::string& sectionYaml, const Vec3& gravi
 // parameters, gravity and threads.
 SceneBuilder readRevetmentConfig(const config::Config& config) {
   const RevetmentSettings base = readRevetmentSettings(config);
-  return [base](Scene& scene, const DemSettings& dem) {
+  const bool settleRolling = config.boolean("revetment.settle.rolling_resistance");
+  return [base, settleRolling](Scene& scene, const DemSettings& dem) {
     RevetmentSettings s = base;
     s.settleContact = dem.stone;
     s.settleWallContact = dem.wall;
-    s.settleRollingResistance = dem.rollingResistance;
+    s.settleRollingResistance = dem.rollingResistance && settleRolling;
     s.threads = dem.threads;
     s.cacheFile = dem.buildCacheFile;
     scene.setGravity(dem.gravity);
