@@ -40,6 +40,20 @@ RevetmentSettings smallRevetment() {
   s.seed = 7;
   return s;
 }
+
+// `same` is bit for bit the layer `base` (every stone's position), `other` another one (a stone
+// more than 1 mm elsewhere).
+void expectSameLayerAndAnother(const std::vector<Vec3>& base, const std::vector<Vec3>& same,
+                               const std::vector<Vec3>& other) {
+  ASSERT_EQ(same.size(), base.size());
+  ASSERT_EQ(other.size(), base.size());
+  double moved = 0.0;
+  for (std::size_t b = 0; b < base.size(); ++b) {
+    EXPECT_EQ(same[b], base[b]) << "stone " << b;
+    moved = std::max(moved, (other[b] - base[b]).norm());
+  }
+  EXPECT_GT(moved, 1e-3) << "largest difference of a stone's position from the base layer";
+}
 }  // namespace
 
 // CP90/250 (seed paper: mean 2.69 kg, σ 1.93 kg). The fitted truncated lognormal reproduces both
@@ -239,14 +253,7 @@ TEST(RevetmentBuild, SettlesWithTheRollingResistanceOfTheRun) {
   s.settleContact.muRoll = s.settleWallContact.muRoll = 0.5;
   const auto rolling = build(s, settledRolling);
   EXPECT_TRUE(settledPlain && settledZero && settledRolling);
-  ASSERT_EQ(zero.size(), plain.size());
-  ASSERT_EQ(rolling.size(), plain.size());
-  double moved = 0.0;
-  for (std::size_t b = 0; b < plain.size(); ++b) {
-    EXPECT_EQ(zero[b], plain[b]) << "stone " << b;
-    moved = std::max(moved, (rolling[b] - plain[b]).norm());
-  }
-  EXPECT_GT(moved, 1e-3) << "largest difference of a stone's position with and without μ_r";
+  expectSameLayerAndAnother(plain, zero, rolling);
 }
 
 // Through the "revetment" scenario: `settle.rolling_resistance` (default true) lets the settling
@@ -275,17 +282,9 @@ TEST(RevetmentConfigTest, SettleRollingResistanceKeyDecidesTheSettlingContactMod
   EXPECT_FALSE(plain->scene().contactModel().rollingResistance());
   EXPECT_TRUE(seatedFirst->scene().contactModel().rollingResistance());
   EXPECT_TRUE(withIt->scene().contactModel().rollingResistance());
-  const auto& p0 = plain->scene().bodies().position;
-  const auto& p1 = seatedFirst->scene().bodies().position;
-  const auto& p2 = withIt->scene().bodies().position;
-  ASSERT_EQ(p1.size(), p0.size());
-  ASSERT_EQ(p2.size(), p0.size());
-  double moved = 0.0;
-  for (std::size_t b = 0; b < p0.size(); ++b) {
-    EXPECT_EQ(p1[b], p0[b]) << "stone " << b;
-    moved = std::max(moved, (p2[b] - p0[b]).norm());
-  }
-  EXPECT_GT(moved, 1e-3);
+  expectSameLayerAndAnother(plain->scene().bodies().position,
+                            seatedFirst->scene().bodies().position,
+                            withIt->scene().bodies().position);
 }
 
 // A build that does not settle says so, with where its fastest stone is: on the flume floor

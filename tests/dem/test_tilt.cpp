@@ -57,6 +57,15 @@ double firstAbove(double threshold, double increment) {
   return std::floor(threshold / increment + 1.0) * increment;
 }
 
+// Before the onset the cube has not moved by more than 0.01 mm (creep ~ 1e-6 m).
+void expectStillBefore(const std::vector<TiltRow>& rows, double at) {
+  for (const TiltRow& r : rows) {
+    if (r.tilt < at) {
+      EXPECT_LT(r.maxDisplacement, 1e-5) << "at " << r.tilt << " deg";
+    }
+  }
+}
+
 double onset(double mu, double start, std::vector<TiltRow>& rows) {
   auto s = cubeOnPlane(mu);
   const std::vector<std::size_t> watched{0};
@@ -72,11 +81,7 @@ TEST(Tilt, CubeSlidesAtTheFrictionAngle) {
   std::vector<TiltRow> rows;
   const double at = onset(mu, 14.0, rows);
   EXPECT_DOUBLE_EQ(at, firstAbove(phi, 0.25)) << "friction angle " << phi << " deg";
-  for (const TiltRow& r : rows) {
-    if (r.tilt < at) {
-      EXPECT_LT(r.maxDisplacement, 1e-5) << "at " << r.tilt << " deg";
-    }
-  }
+  expectStillBefore(rows, at);
 }
 
 TEST(Tilt, CubeTipsWhenItsCentreOfMassPassesTheSupport) {
@@ -84,11 +89,7 @@ TEST(Tilt, CubeTipsWhenItsCentreOfMassPassesTheSupport) {
   std::vector<TiltRow> rows;
   const double at = onset(mu, 24.0, rows);
   EXPECT_DOUBLE_EQ(at, firstAbove(tip, 0.25)) << "tipping angle " << tip << " deg";
-  for (const TiltRow& r : rows) {
-    if (r.tilt < at) {
-      EXPECT_LT(r.maxDisplacement, 1e-5) << "at " << r.tilt << " deg";
-    }
-  }
+  expectStillBefore(rows, at);
 }
 
 TEST(Tilt, StopsAtTheFirstAngleAtWhichTheFractionHasFailed) {
