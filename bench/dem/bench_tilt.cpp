@@ -160,15 +160,14 @@ int main(int argc, char** argv) {
       if (tilt < 0.0) return std::string("not reached");
       char b[96];
       if (flow)
-        std::snprintf(b, sizeof b, "tilt %.1f deg (along-flow load tan t = %.3f of the weight)",
+        std::snprintf(b, sizeof b, "at tilt %.1f deg (along-flow load tan t = %.3f of the weight)",
                       tilt, std::tan(tilt * M_PI / 180.0));
       else
-        std::snprintf(b, sizeof b, "slope %.2f deg", slopeDeg + tilt);
+        std::snprintf(b, sizeof b, "at slope %.2f deg", slopeDeg + tilt);
       return std::string(b);
     };
     std::printf(
-        "first stone beyond 0.5 Dn50 at %s; first in the full section at %s; 5 %% of the "
-        "layer at %s\n",
+        "first stone beyond 0.5 Dn50 %s; first in the full section %s; 5 %% of the layer %s\n",
         at(first ? first->tilt : -1.0).c_str(), at(firstFull).c_str(),
         at(many ? many->tilt : -1.0).c_str());
   } catch (const Error& e) {

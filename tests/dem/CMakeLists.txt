@@ -21,3 +21,11 @@ endforeach()
 
 # Tests of the porosity methods and the revetment builder (a colleague's files), if present.
 include(${CMAKE_CURRENT_SOURCE_DIR}/porosity_builder_tests.cmake OPTIONAL)
+
+# bench_tilt (bench/dem) end to end on the CI flume layer, when the benchmarks are built.
+if(ARMORFLOW_BUILD_BENCH)
+  add_test(NAME bench_tilt_smoke
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_tilt_smoke.sh $<TARGET_FILE:bench_tilt>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/bench_tilt_smoke)
+  set_tests_properties(bench_tilt_smoke PROPERTIES LABELS integration TIMEOUT 240)
+endif()
