@@ -8,11 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "armorflow/common/Config.hpp"
+#include "DemSection.hpp"
 #include "armorflow/common/Error.hpp"
-#include "armorflow/dem/DemConfig.hpp"
 #include "armorflow/dem/DemModel.hpp"
-#include "armorflow/dem/PorosityConfig.hpp"
 
 using namespace armorflow;
 
@@ -23,21 +21,7 @@ int main(int argc, char** argv) {
   }
   try {
     const std::vector<std::string> overrides(argv + 2, argv + argc);
-    const auto run = config::Document::load(argv[1], overrides);
-    const YAML::Node dem = run.at("dem");
-    if (!dem) throw configError(std::string(argv[1]) + ": no 'dem' section");
-    YAML::Emitter out;
-    out << dem;
-    const auto doc = config::Document::fromString(out.c_str(), std::string(argv[1]) + " (dem)");
-    config::Schema schema, porosity;
-    dem::declareDemConfig(schema);
-    dem::declarePorosityConfig(porosity);
-    schema.merge(porosity);
-    config::validateOrThrow(doc, schema);
-    dem::DemSettings settings = dem::readDemSettings(config::Config(doc, schema));
-    const YAML::Node g = run.at("gravity");
-    if (g && g.IsSequence() && g.size() == 3)
-      settings.gravity = Vec3(g[0].as<double>(), g[1].as<double>(), g[2].as<double>());
+    const dem::DemSettings settings = bench::loadDemSection(argv[1], overrides).settings;
     const dem::DemModel model(settings);  // builds the scene (the log line has the figures)
     std::printf("bodies %zu, balls %zu, critical time step %.4g s\n", model.bodies().size(),
                 model.balls().size(), model.criticalTimeStep());

@@ -24,12 +24,11 @@
 #include <string>
 #include <vector>
 
+#include "DemSection.hpp"
 #include "armorflow/common/Config.hpp"
 #include "armorflow/common/Error.hpp"
 #include "armorflow/dem/ContactModelRegistry.hpp"
-#include "armorflow/dem/DemConfig.hpp"
 #include "armorflow/dem/DemModel.hpp"
-#include "armorflow/dem/PorosityConfig.hpp"
 #include "armorflow/dem/Revetment.hpp"
 #include "armorflow/dem/RevetmentConfig.hpp"
 #include "armorflow/dem/RevetmentGeometry.hpp"
@@ -69,28 +68,15 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 100.0));
   CLI11_PARSE(app, argc, argv);
   try {
-    const auto run = config::Document::load(configPath, overrides);
-    const YAML::Node demNode = run.at("dem");
-    if (!demNode) throw configError(configPath + ": no 'dem' section");
-    YAML::Emitter out;
-    out << demNode;
-    const auto doc = config::Document::fromString(out.c_str(), configPath + " (dem)");
-    config::Schema schema, porosity;
-    dem::declareDemConfig(schema);
-    dem::declarePorosityConfig(porosity);
-    schema.merge(porosity);
-    config::validateOrThrow(doc, schema);
-    const config::Config cfg(doc, schema);
-    dem::DemSettings settings = dem::readDemSettings(cfg);
+    const bench::DemSection section = bench::loadDemSection(configPath, overrides);
+    const config::Config cfg = section.config();
+    dem::DemSettings settings = section.settings;
     if (settings.scenario != "revetment")
       throw configError(configPath + ": dem.scenario = " + settings.scenario +
                         ", expected revetment");
-    const YAML::Node g = run.at("gravity");
-    if (g && g.IsSequence() && g.size() == 3)
-      settings.gravity = Vec3(g[0].as<double>(), g[1].as<double>(), g[2].as<double>());
     settings.threads = threads;
     if (cfg.boolean("revetment.cache"))
-      settings.buildCacheFile = dem::revetmentCacheFile(out.c_str(), settings.gravity);
+      settings.buildCacheFile = dem::revetmentCacheFile(section.yaml, settings.gravity);
     const dem::RevetmentSettings rs = dem::readRevetmentSettings(cfg);
     const dem::RevetmentGeometry geom(rs);
 

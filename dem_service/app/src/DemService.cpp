@@ -29,14 +29,6 @@ const Logger& log() {
   static const Logger l("dem_service");
   return l;
 }
-// The DEM section's schema: the engine's keys plus the porosity keys under "porosity".
-config::Schema demSectionSchema() {
-  config::Schema s, p;
-  dem::declareDemConfig(s);
-  dem::declarePorosityConfig(p);
-  s.merge(p);  // its keys are "porosity.*"
-  return s;
-}
 
 }  // namespace
 
@@ -107,7 +99,7 @@ SetupReply DemService::setup(const RunSetup& s) {
   readInjection();
   setup_ = s;
   const auto doc = config::Document::fromString(s.solverConfigYaml, "dem section (from the coupler)");
-  const config::Schema schema = demSectionSchema();
+  const config::Schema schema = dem::demSectionSchema();
   config::validateOrThrow(doc, schema);
   const config::Config cfg(doc, schema);
   dem::DemSettings settings = dem::readDemSettings(cfg);

@@ -1,5 +1,6 @@
 #include "armorflow/dem/PorosityConfig.hpp"
 
+#include "armorflow/dem/DemConfig.hpp"
 #include "armorflow/dem/PorosityMethod.hpp"
 
 namespace armorflow::dem {
@@ -26,6 +27,14 @@ PorositySettings readPorositySettings(const config::Config& config) {
   s.minPorosity = config.number("porosity.min_porosity");
   s.smoothingLength = config.number("porosity.smoothing_length");
   s.samplesPerRadius = config.number("porosity.samples_per_radius");
+  return s;
+}
+
+config::Schema demSectionSchema() {
+  config::Schema s, p;
+  declareDemConfig(s);
+  declarePorosityConfig(p);
+  s.merge(p);  // its keys are "porosity.*"
   return s;
 }
 

@@ -10,4 +10,8 @@ namespace armorflow::dem {
 void declarePorosityConfig(config::Schema& schema);
 PorositySettings readPorositySettings(const config::Config& config);
 
+// The schema of a run config's DEM section: the engine's keys (declareDemConfig) plus the
+// porosity keys above. What the DEM service validates its section against, and the benches too.
+config::Schema demSectionSchema();
+
 }  // namespace armorflow::dem
