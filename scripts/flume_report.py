@@ -286,9 +286,11 @@ def loose_stones(run_dir, first_scan, dn50):
     roll with the first flow and would count as displaced revetment stones.
 
     Outside: the centre lies less than a Dn50 above the floor and beyond x in [0, L], or farther
-    across than the layer's outer foot
+    across than the layer's foot by more than half a Dn50: its outer foot
     y = r(x) toe_y + t / sin(alpha) (tan(alpha) = 1/slope, t the layer thickness, r(x) the ramp
-    factor of the section, 0 at a reach end and 1 past the ramp) by more than half a Dn50.
+    factor of the section, 0 at a reach end and 1 past the ramp) or, with
+    toe_wall_position: end_face and a toe wall, the wall at y = r(x) toe_y + t sin(alpha)
+    (RevetmentGeometry::footY).
     Returns (ids, description) or (None, reason) when the run is not a revetment scenario."""
     cfg = os.path.join(run_dir, "config.yaml")
     try:
@@ -305,6 +307,8 @@ def loose_stones(run_dir, first_scan, dn50):
     slope = float(r.get("slope", 1.0))
     toe = float(r.get("toe_y", 0.60))
     t = float(r.get("layer_thickness", 0.218))  # the defaults of dem/RevetmentSettings.hpp
+    end_face = (r.get("toe_wall_position", "foot") == "end_face"
+                and float(r.get("toe_wall_height", 0.218)) > 0.0)
     up, down = float(r.get("ramp_upstream", 0.0)), float(r.get("ramp_downstream", 0.0))
     x, y = first_scan["position"][:, 0], first_scan["position"][:, 1]
     ramp = np.ones_like(x)
@@ -312,12 +316,15 @@ def loose_stones(run_dir, first_scan, dn50):
         ramp = np.minimum(ramp, np.clip(x / up, 0.0, 1.0))
     if down > 0:
         ramp = np.minimum(ramp, np.clip((L - x) / down, 0.0, 1.0))
-    foot = ramp * toe + t * np.sqrt(1.0 + slope * slope)  # t / sin(alpha)
+    sin_a = 1.0 / np.sqrt(1.0 + slope * slope)
+    foot = ramp * toe + (t * sin_a if end_face else t / sin_a)
     floor = float((first_scan["ball_position"][:, 2] - first_scan["ball_radius"]).min())
     on_floor = first_scan["position"][:, 2] < floor + dn50
     out = on_floor & ((x < -0.5 * dn50) | (x > L + 0.5 * dn50) | (y > foot + 0.5 * dn50))
-    desc = (f"on the flume floor (centre < 1 Dn50 above it) and beyond the layer's outer foot "
-            f"(toe_y {toe:g} m x ramp + layer_thickness {t:g} m / sin(atan(1/{slope:g}))) or "
+    where = (f"toe wall (toe_y {toe:g} m x ramp + layer_thickness {t:g} m x sin(atan(1/{slope:g})))"
+             if end_face else
+             f"outer foot (toe_y {toe:g} m x ramp + layer_thickness {t:g} m / sin(atan(1/{slope:g})))")
+    desc = (f"on the flume floor (centre < 1 Dn50 above it) and beyond the layer's {where} or "
             f"outside x in [0, {L:g}] m by > 0.5 Dn50, in the built layer (snapshot "
             f"{first_scan['name']})")
     return np.asarray(first_scan["id"], dtype=np.uint64)[out], desc

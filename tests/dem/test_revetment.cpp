@@ -19,6 +19,7 @@
 #include "armorflow/dem/DemConfig.hpp"
 #include "armorflow/dem/DemModel.hpp"
 #include "armorflow/dem/MassProperties.hpp"
+#include "armorflow/dem/PolygonWall.hpp"
 #include "armorflow/dem/Revetment.hpp"
 #include "armorflow/dem/RevetmentConfig.hpp"
 #include "armorflow/dem/RevetmentGeometry.hpp"
@@ -165,6 +166,60 @@ TEST(RevetmentGeometryTest, CoreSurfaceAndRamps) {
   }
 }
 
+// The toe wall's position across the flume (toe_wall_position): at the layer's outer foot
+// (toe_y + t / sin α) or at the end face normal to the slope through the core toe
+// (toe_y + t sin α), scaled with the section on the ramps; without a wall the layer ends at its
+// outer foot whatever the key. 1:3 (sin α = 1/√10), toe 0.75 m, t = 0.218 m.
+TEST(RevetmentGeometryTest, ToeWallStandsAtTheFootOrAtTheEndFace) {
+  RevetmentSettings s;
+  s.length = 2.0;
+  s.slope = 3.0;
+  s.crestHeight = 0.22;
+  s.toeY = 0.75;
+  s.rampUpstream = 0.5;
+  s.layerThickness = 0.218;
+  s.toeWallHeight = 0.207;
+  const double sinA = 1.0 / std::sqrt(10.0);
+  const RevetmentGeometry foot(s);
+  EXPECT_NEAR(foot.footY(1.0), 0.75 + 0.218 / sinA, 1e-12);  // 1.439 m
+  ASSERT_FALSE(foot.toeWall().empty());
+  EXPECT_NEAR(foot.toeWall().back()[0].y(), 0.75 + 0.218 / sinA, 1e-12);
+  s.toeWallPosition = ToeWallPosition::EndFace;
+  const RevetmentGeometry end(s);
+  EXPECT_NEAR(end.footY(1.0), 0.75 + 0.218 * sinA, 1e-12);    // 0.819 m
+  EXPECT_NEAR(end.footY(0.25), 0.375 + 0.218 * sinA, 1e-12);  // half the section on the ramp
+  for (const auto& q : end.toeWall()) {
+    EXPECT_NEAR(q[0].y(), end.footY(q[0].x()), 1e-12);
+    EXPECT_NEAR(q[1].y(), end.footY(q[1].x()), 1e-12);
+    EXPECT_EQ(q[2].z(), 0.207);
+  }
+  // The loose-stone criterion follows the wall: a floor stone 0.1 m beyond the end face is
+  // outside, though far inside the outer foot.
+  EXPECT_TRUE(outsideLayer(s, end, Vec3(1.0, 0.75 + 0.218 * sinA + 0.1, 0.05), 0.109));
+  EXPECT_FALSE(
+      outsideLayer(foot.settings(), foot, Vec3(1.0, 0.75 + 0.218 * sinA + 0.1, 0.05), 0.109));
+  s.toeWallHeight = 0.0;
+  const RevetmentGeometry none(s);
+  EXPECT_NEAR(none.footY(1.0), 0.75 + 0.218 / sinA, 1e-12);
+  EXPECT_TRUE(none.toeWall().empty());
+  // A wall that would stand beyond the right flume wall is refused, naming the key.
+  s.toeWallHeight = 0.2;
+  s.toeWallPosition = ToeWallPosition::Foot;
+  s.width = 1.40;
+  try {
+    const RevetmentGeometry bad(s);
+    FAIL() << "a toe wall beyond the flume width was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("revetment.toe_wall_height"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("toe_y + layer_thickness / sin(slope angle)"),
+              std::string::npos)
+        << e.what();
+  }
+  s.toeWallPosition = ToeWallPosition::EndFace;
+  EXPECT_NO_THROW(RevetmentGeometry{s});  // the end face at 0.819 m fits
+}
+
 // Determinism: the same seed gives bitwise the same plan; another seed a different one. The
 // stones of the plan never overlap (sequential deposition), each other or the walls.
 TEST(RevetmentBuild, PlanIsDeterministicAndOverlapFree) {
@@ -190,6 +245,59 @@ TEST(RevetmentBuild, PlanIsDeterministicAndOverlapFree) {
           ASSERT_GE((p.centre - q.centre).norm(), p.radius + q.radius - 1e-9) << i << " " << j;
   for (const auto& st : balls)
     for (const auto& p : st) ASSERT_GE(p.centre.z(), p.radius - 1e-9);
+}
+
+// Placement (placement_candidates): rained at random (1) the plan's stones pile up where they
+// happen to fall; choosing of 16 spots the one nearest to the core fills the layer from the
+// lowest gap (an even layer of the planned thickness). 1:3 reach of 1 m, layer of 2 Dn50: the
+// stones' centres measured from the core surface.
+TEST(RevetmentBuild, PlacementCandidatesFillTheLayerEvenly) {
+  RevetmentSettings s;
+  s.length = 1.0;
+  s.slope = 3.0;
+  s.crestHeight = 0.22;
+  s.toeY = 0.75;
+  s.ballsPerClump = 8;
+  s.templatesPerShape = 2;
+  const RevetmentGeometry g(s);
+  std::vector<PolygonWall> core;
+  for (const auto& t : g.coreTriangles()) core.emplace_back(t);
+  const auto heights = [&](int candidates) {
+    RevetmentSettings c = s;
+    c.placementCandidates = candidates;
+    const RevetmentPlan plan = planRevetment(c, g);
+    std::vector<double> h;
+    for (const auto& st : plan.stones) {
+      double d = 1e300;
+      for (const auto& w : core)
+        d = std::min(d, (st.position - w.closestPoint(st.position)).norm());
+      h.push_back(d);
+    }
+    std::sort(h.begin(), h.end());
+    return h;
+  };
+  const std::vector<double> rained = heights(1), filled = heights(16);
+  ASSERT_EQ(rained.size(), filled.size());
+  const auto q = [](const std::vector<double>& h, double f) {
+    return h[static_cast<std::size_t>(f * static_cast<double>(h.size() - 1))];
+  };
+  // Measured (seed 1, 136 stones): rained median 0.351, 90 % 0.782, max 1.119 m; filled median
+  // 0.198, 90 % 0.337, max 0.422 m (the plan is lowered vertically onto its neighbours, so before
+  // settling it stands about twice the layer thickness t = 0.218 m).
+  EXPECT_LT(filled.back(), 2.0 * s.layerThickness);
+  EXPECT_GT(rained.back(), 4.0 * s.layerThickness);
+  EXPECT_LT(q(filled, 0.9), 0.5 * q(rained, 0.9));
+  EXPECT_LT(q(filled, 0.5), 0.6 * q(rained, 0.5));
+  // More candidates are refused beyond the documented range, naming the key and value.
+  s.placementCandidates = 0;
+  try {
+    planRevetment(s, g);
+    FAIL() << "placement_candidates = 0 was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("revetment.placement_candidates = 0: expected 1"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // A small revetment builds and settles in the CI budget (< 60 s, asserted), and — left under
@@ -472,6 +580,21 @@ TEST(RevetmentConfigTest, DeclaresReadsAndRefuses) {
   EXPECT_EQ(s.density, 2300.0);
   EXPECT_EQ(s.seed, 5u);
   EXPECT_NEAR(s.shapeMix[1], 1.0 / 3.0, 1e-15);
+  EXPECT_EQ(s.toeWallPosition, ToeWallPosition::Foot);  // the default
+  const auto endFace = config::Document::fromString(
+      "revetment:\n  slope: 3\n  crest_height: 0.2\n  toe_y: 0.7\n  toe_wall_position: end_face\n");
+  config::validateOrThrow(endFace, dem);
+  EXPECT_EQ(readRevetmentSettings(config::Config(endFace, dem)).toeWallPosition,
+            ToeWallPosition::EndFace);
+  const auto badPosition = config::Document::fromString("revetment:\n  toe_wall_position: toe\n");
+  try {
+    config::validateOrThrow(badPosition, dem);
+    FAIL() << "toe_wall_position: toe was accepted";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("revetment.toe_wall_position"), std::string::npos) << what;
+    EXPECT_NE(what.find("end_face"), std::string::npos) << what;
+  }
   const auto bad = config::Document::fromString("revetment:\n  slope: 3\n  toe_y: 0.5\n");
   const config::Config cb(bad, dem);
   EXPECT_THROW(readRevetmentSettings(cb), Error);  // crest behind the wall

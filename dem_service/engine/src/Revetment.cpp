@@ -87,6 +87,9 @@ RevetmentPlan planRevetment(const RevetmentSettings& s, const RevetmentGeometry&
   if (s.templatesPerShape < 1 || s.templatesPerShape > 50)
     throw configError(fmt() << "revetment.templates_per_shape = " << s.templatesPerShape
                             << ": expected 1 … 50");
+  if (s.placementCandidates < 1 || s.placementCandidates > 1000)
+    throw configError(fmt() << "revetment.placement_candidates = " << s.placementCandidates
+                            << ": expected 1 … 1000");
   double mixSum = 0.0;
   for (double m : s.shapeMix) {
     if (!(m >= 0.0)) throw configError("revetment.shape_mix: expected three fractions >= 0");
@@ -140,20 +143,7 @@ RevetmentPlan planRevetment(const RevetmentSettings& s, const RevetmentGeometry&
     st.mass = masses.sample(rng);
     st.nominalDiameter = masses.nominalDiameter(st.mass);
     st.orientation = rng.rotation();
-    // A point uniform on the core surface.
-    const double pick = rng.uniform() * acc;
-    const std::size_t ti = std::min<std::size_t>(
-        static_cast<std::size_t>(std::upper_bound(cum.begin(), cum.end(), pick) - cum.begin()),
-        tris.size() - 1);
-    double r1 = rng.uniform(), r2 = rng.uniform();
-    if (r1 + r2 > 1.0) {
-      r1 = 1.0 - r1;
-      r2 = 1.0 - r2;
-    }
-    const auto& t = tris[ti];
-    Vec3 p = t[0] + r1 * (t[1] - t[0]) + r2 * (t[2] - t[0]);
-
-    // Balls relative to the centre of mass, then keep them inside the vertical walls.
+    // Balls relative to the centre of mass and their bounding box.
     const Mat3 R = st.orientation.toRotationMatrix();
     const ClumpTemplate& tpl = plan.templates[st.templateIndex];
     std::vector<BallSpec> rel;
@@ -165,34 +155,71 @@ RevetmentPlan planRevetment(const RevetmentSettings& s, const RevetmentGeometry&
       hi = hi.cwiseMax(b.centre + Vec3::Constant(b.radius));
     }
     const double gap = 1e-4 * st.nominalDiameter;
-    if (s.endWalls) p.x() = std::clamp(p.x(), gap - lo.x(), s.length - gap - hi.x());
-    p.y() = std::clamp(p.y(), gap - lo.y(), s.width - gap - hi.y());
-    // Height: lowest ball just above the core surface, lifted until clear of the walls, then
-    // onto the stones already placed (the surface is a height field, so lifting keeps it clear).
-    double z = -1e300;
-    for (const auto& b : rel) {
-      const Vec3 c = p + b.centre;
-      z = std::max(z, g.coreHeight(c.x(), c.y()) + b.radius - b.centre.z());
+    // The centre of mass over a point uniform on the core surface, kept inside the vertical
+    // walls, lowered from above: lowest ball just above the core surface, lifted until clear of
+    // the walls, then onto the stones already placed (the surface is a height field, so lifting
+    // keeps it clear).
+    const auto candidate = [&]() {
+      const double pick = rng.uniform() * acc;
+      const std::size_t ti = std::min<std::size_t>(
+          static_cast<std::size_t>(std::upper_bound(cum.begin(), cum.end(), pick) - cum.begin()),
+          tris.size() - 1);
+      double r1 = rng.uniform(), r2 = rng.uniform();
+      if (r1 + r2 > 1.0) {
+        r1 = 1.0 - r1;
+        r2 = 1.0 - r2;
+      }
+      const auto& t = tris[ti];
+      Vec3 p = t[0] + r1 * (t[1] - t[0]) + r2 * (t[2] - t[0]);
+      if (s.endWalls) p.x() = std::clamp(p.x(), gap - lo.x(), s.length - gap - hi.x());
+      p.y() = std::clamp(p.y(), gap - lo.y(), s.width - gap - hi.y());
+      double z = -1e300;
+      for (const auto& b : rel) {
+        const Vec3 c = p + b.centre;
+        z = std::max(z, g.coreHeight(c.x(), c.y()) + b.radius - b.centre.z());
+      }
+      z += gap;
+      for (int it = 0; it < 50; ++it) {
+        double worst = 1e300;
+        for (const auto& b : rel)
+          worst = std::min(worst,
+                           clearance({Vec3(p.x(), p.y(), z) + b.centre, b.radius}, core, planes));
+        if (worst >= gap * 0.5) break;
+        z += gap - worst;
+      }
+      for (const auto& b : rel) {
+        const Vec3 c(p.x() + b.centre.x(), p.y() + b.centre.y(), 0.0);
+        placed.forNear(c, b.radius + maxBall, [&](const BallSpec& o) {
+          const double sum = b.radius + o.radius;
+          const double dh2 = (c.x() - o.centre.x()) * (c.x() - o.centre.x()) +
+                             (c.y() - o.centre.y()) * (c.y() - o.centre.y());
+          if (dh2 >= sum * sum) return;
+          z = std::max(z, o.centre.z() + std::sqrt(sum * sum - dh2) - b.centre.z() + gap);
+        });
+      }
+      return Vec3(p.x(), p.y(), z);
+    };
+    // Of placementCandidates spots, the one where the stone comes to lie lowest above the core
+    // (its centre nearest to the core surface: a builder filling the lowest gap first); 1: the
+    // first spot (rained at random).
+    const auto aboveCore = [&](const Vec3& c) {
+      double d = 1e300;
+      for (std::size_t k = 0; k < tris.size(); ++k)
+        d = std::min(d, (c - core[k].closestPoint(c)).norm());
+      return d;
+    };
+    Vec3 best = candidate();
+    double bestHeight = s.placementCandidates > 1 ? aboveCore(best) : 0.0;
+    for (int k = 1; k < s.placementCandidates; ++k) {
+      const Vec3 c = candidate();
+      const double h = aboveCore(c);
+      if (h < bestHeight) {
+        best = c;
+        bestHeight = h;
+      }
     }
-    z += gap;
-    for (int it = 0; it < 50; ++it) {
-      double worst = 1e300;
-      for (const auto& b : rel)
-        worst =
-            std::min(worst, clearance({Vec3(p.x(), p.y(), z) + b.centre, b.radius}, core, planes));
-      if (worst >= gap * 0.5) break;
-      z += gap - worst;
-    }
-    for (const auto& b : rel) {
-      const Vec3 c(p.x() + b.centre.x(), p.y() + b.centre.y(), 0.0);
-      placed.forNear(c, b.radius + maxBall, [&](const BallSpec& o) {
-        const double sum = b.radius + o.radius;
-        const double dh2 = (c.x() - o.centre.x()) * (c.x() - o.centre.x()) +
-                           (c.y() - o.centre.y()) * (c.y() - o.centre.y());
-        if (dh2 >= sum * sum) return;
-        z = std::max(z, o.centre.z() + std::sqrt(sum * sum - dh2) - b.centre.z() + gap);
-      });
-    }
+    const Vec3& p = best;
+    const double z = best.z();
     st.position = Vec3(p.x(), p.y(), z);
     for (const auto& b : rel) placed.add({st.position + b.centre, b.radius});
     plan.stones.push_back(st);
@@ -530,7 +557,7 @@ bool outsideLayer(const RevetmentSettings& s, const RevetmentGeometry& geom, con
                   double dn50) {
   const double x = std::clamp(p.x(), 0.0, s.length);
   if (p.z() - geom.coreHeight(x, std::clamp(p.y(), 0.0, s.width)) >= dn50) return false;
-  const double foot = geom.toeY(x) + s.layerThickness * std::sqrt(1.0 + s.slope * s.slope);
+  const double foot = geom.footY(x);
   return p.x() < -0.5 * dn50 || p.x() > s.length + 0.5 * dn50 || p.y() > foot + 0.5 * dn50;
 }
 

@@ -33,6 +33,11 @@ void declareRevetmentConfig(config::Schema& s) {
             "binary ($ARMORFLOW_CACHE_DIR, else ~/.cache/armorflow; docs/revetment.md)");
   s.number("toe_wall_height", d.toeWallHeight, 0.0, 5.0, "m",
            "height of the vertical toe wall along the foot of the layer (0: none)");
+  s.choice("toe_wall_position", std::string("foot"), {"foot", "end_face"},
+           "where the toe wall stands: foot = where the layer's outer surface meets the bottom "
+           "(toe_y + t / sin α; the layer thins out in a wedge on the floor), end_face = where a "
+           "face normal to the slope through the core toe meets the bottom (toe_y + t sin α; no "
+           "wedge; a wall as high as the layer there, t cos α, holds its end)");
   s.boolean("remove_loose_stones", d.removeLooseStones,
             "remove the stones that come to rest on the flume floor outside the layer (beyond its "
             "foot or the reach) during the build (docs/revetment.md)");
@@ -57,6 +62,9 @@ void declareRevetmentConfig(config::Schema& s) {
                1.0, 3, 3, "-", "fractions of platy, elongated and compact stones (normalised)");
   s.number("target_porosity", d.targetPorosity, 0.2, 0.8, "-",
            "porosity used to size the number of stones (flume: n = 0.45)");
+  s.integer("placement_candidates", d.placementCandidates, 1, 1000,
+            "candidate spots per stone; the stone goes where it lies lowest above the core (1: "
+            "rained at random; more: an even layer filled from the lowest gap, docs/revetment.md)");
   s.integer("stone_count", d.stoneCount, 0, 10000000,
             "number of stones; 0: layer volume × (1 − target_porosity) / mean stone volume");
   s.integer("seed", static_cast<long>(d.seed), 0, 4611686018427387903L,
@@ -91,6 +99,8 @@ RevetmentSettings readRevetmentSettings(const config::Config& c) {
   s.rampDownstream = c.number(p + "ramp_downstream");
   s.endWalls = c.boolean(p + "end_walls");
   s.toeWallHeight = c.number(p + "toe_wall_height");
+  s.toeWallPosition = c.string(p + "toe_wall_position") == "end_face" ? ToeWallPosition::EndFace
+                                                                      : ToeWallPosition::Foot;
   s.removeLooseStones = c.boolean(p + "remove_loose_stones");
   s.layerThickness = c.number(p + "layer_thickness");
   s.density = c.number(p + "density");
@@ -105,6 +115,7 @@ RevetmentSettings readRevetmentSettings(const config::Config& c) {
   for (std::size_t i = 0; i < 3; ++i) s.shapeMix[i] = mix.at(i);
   s.targetPorosity = c.number(p + "target_porosity");
   s.stoneCount = static_cast<int>(c.integer(p + "stone_count"));
+  s.placementCandidates = static_cast<int>(c.integer(p + "placement_candidates"));
   s.seed = static_cast<std::uint64_t>(c.integer(p + "seed"));
   s.settleSoftening = c.number(p + "settle.softening");
   s.settleRampStages = static_cast<int>(c.integer(p + "settle.ramp_stages"));

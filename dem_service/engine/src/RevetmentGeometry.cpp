@@ -64,13 +64,12 @@ RevetmentGeometry::RevetmentGeometry(const RevetmentSettings& s) : s_(s) {
   normal_ = Vec3(0.0, s.crestHeight, s.toeY - crestY_) / slopeLength_;
   require(s.toeWallHeight >= 0.0, "toe_wall_height", s.toeWallHeight, "a height >= 0 (m)");
   if (s.toeWallHeight > 0.0) {
-    const auto footY = [&](double x) {
-      return sectionScale(x) * s.toeY + s.layerThickness / normal_.y();
-    };
-    require(
-        footY(fullBegin()) < s.width, "toe_wall_height", s.toeWallHeight,
-        "a foot of the layer (toe_y + layer_thickness / sin(slope angle)) inside the flume width, "
-        "or 0 for no toe wall");
+    require(footY(fullBegin()) < s.width, "toe_wall_height", s.toeWallHeight,
+            s.toeWallPosition == ToeWallPosition::Foot
+                ? "a foot of the layer (toe_y + layer_thickness / sin(slope angle)) inside the "
+                  "flume width, or 0 for no toe wall"
+                : "an end face of the layer (toe_y + layer_thickness * sin(slope angle)) inside "
+                  "the flume width, or 0 for no toe wall");
     for (std::size_t i = 0; i + 1 < xs.size(); ++i) {
       const double ya = footY(xs[i]), yb = footY(xs[i + 1]);
       toeWall_.push_back({Vec3(xs[i], ya, 0.0), Vec3(xs[i + 1], yb, 0.0),
@@ -91,6 +90,11 @@ double RevetmentGeometry::sectionScale(double x) const {
   const double e = s_.length - s_.rampDownstream;
   if (s_.rampDownstream > 0.0 && x > e) return std::max(0.0, (s_.length - x) / s_.rampDownstream);
   return 1.0;
+}
+
+double RevetmentGeometry::footY(double x) const {
+  const bool endFace = s_.toeWallHeight > 0.0 && s_.toeWallPosition == ToeWallPosition::EndFace;
+  return toeY(x) + (endFace ? s_.layerThickness * normal_.y() : s_.layerThickness / normal_.y());
 }
 
 double RevetmentGeometry::coreHeight(double x, double y) const {

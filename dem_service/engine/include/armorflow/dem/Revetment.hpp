@@ -85,8 +85,8 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
 
 // Whether a stone centred at p lies on the flume floor outside the layer: its centre less than
 // dn50 above the core or bottom, and beyond the reach (x < −dn50/2 or x > L + dn50/2) or farther
-// across than the layer's outer foot y = toe_y(x) + t √(1 + slope²) by more than dn50/2. The
-// criterion of the flume report's `loose_stones` (scripts/flume_report.py).
+// across than the layer's foot (RevetmentGeometry::footY: the toe wall, else the outer foot) by
+// more than dn50/2. The criterion of the flume report's `loose_stones` (scripts/flume_report.py).
 bool outsideLayer(const RevetmentSettings& s, const RevetmentGeometry& geom, const Vec3& p,
                   double dn50);
 

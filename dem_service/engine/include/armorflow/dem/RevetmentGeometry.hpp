@@ -23,6 +23,9 @@ class RevetmentGeometry {
   double crestY() const { return crestY_; }  // at full section
   // Core surface triangles (berm and slope faces, between the sections at x = 0, ramp ends, L).
   const std::vector<std::vector<Vec3>>& coreTriangles() const { return triangles_; }
+  // y where the layer ends across the flume at x: the toe wall's (toe_wall_position) if there is
+  // one, else where the layer's outer surface meets the bottom (toe_y(x) + t / sin α).
+  double footY(double x) const;
   // The toe wall (vertical quads along the foot of the layer), empty if toeWallHeight is 0.
   const std::vector<std::vector<Vec3>>& toeWall() const { return toeWall_; }
   // Bottom, left wall, right wall and (if endWalls) the two end walls.

@@ -15,6 +15,14 @@
 
 namespace armorflow::dem {
 
+// Where the toe wall stands across the flume (RevetmentGeometry::footY).
+enum class ToeWallPosition {
+  Foot,     // where the layer's outer surface meets the bottom: y = toe_y + t / sin α (the layer
+            // thins out on the floor in a wedge of t / sin α: 0.31 m on 1:1, 0.69 m on 1:3)
+  EndFace,  // where the layer ends in a face normal to the slope through the core toe:
+            // y = toe_y + t sin α (no wedge on the floor; the wall then holds the layer's end face)
+};
+
 struct RevetmentSettings {
   // ---- geometry (m) ----
   double length = 1.0;          // reach length L along x
@@ -28,6 +36,7 @@ struct RevetmentSettings {
   // Toe wall: a vertical strip along the foot of the layer (where the layer's outer surface meets
   // the bottom, y = toe + thickness / n_y), this high; 0: none (stones then roll onto the bottom).
   double toeWallHeight = 0.218;
+  ToeWallPosition toeWallPosition = ToeWallPosition::Foot;
   double layerThickness = 0.218;  // armour layer thickness normal to the slope (2 Dn50)
   // ---- stones ----
   StoneGrading grading;       // CP90/250
@@ -38,6 +47,11 @@ struct RevetmentSettings {
   double targetPorosity = 0.45;  // used to size the number of stones from the layer volume
   int stoneCount = 0;            // 0: from layer volume × (1 − targetPorosity) / mean volume
   std::uint64_t seed = 1;
+  // Placement: each stone is lowered onto the core or the stones placed before at a point uniform
+  // on the core surface; of this many candidate points, the one where it comes to lie lowest
+  // above the core is taken (a builder filling the lowest gap first: an even layer). 1: the first
+  // point, stones rained at random (they pile up where they happen to fall).
+  int placementCandidates = 1;
   // ---- settling (contact model "linear" of the core) ----
   // The final contact parameters (the paper's: kn = ks = 1e8 N/m, μ = 5.5, βn = βs = 0.4). The
   // stones first settle with the stiffnesses × settleSoftening (larger time step), then the
