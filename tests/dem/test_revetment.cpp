@@ -42,6 +42,16 @@ RevetmentSettings smallRevetment() {
   return s;
 }
 
+// The flume's 1:3 section (configs/flume/flume-1to3.yaml): crest 0.22 m, toe 0.75 m, without ramps.
+RevetmentSettings flumeOneToThree(double length) {
+  RevetmentSettings s;
+  s.length = length;
+  s.slope = 3.0;
+  s.crestHeight = 0.22;
+  s.toeY = 0.75;
+  return s;
+}
+
 // `same` is bit for bit the layer `base` (every stone's position), `other` another one (a stone
 // more than 1 mm elsewhere).
 void expectSameLayerAndAnother(const std::vector<Vec3>& base, const std::vector<Vec3>& same,
@@ -171,11 +181,7 @@ TEST(RevetmentGeometryTest, CoreSurfaceAndRamps) {
 // (toe_y + t sin α), scaled with the section on the ramps; without a wall the layer ends at its
 // outer foot whatever the key. 1:3 (sin α = 1/√10), toe 0.75 m, t = 0.218 m.
 TEST(RevetmentGeometryTest, ToeWallStandsAtTheFootOrAtTheEndFace) {
-  RevetmentSettings s;
-  s.length = 2.0;
-  s.slope = 3.0;
-  s.crestHeight = 0.22;
-  s.toeY = 0.75;
+  RevetmentSettings s = flumeOneToThree(2.0);
   s.rampUpstream = 0.5;
   s.layerThickness = 0.218;
   s.toeWallHeight = 0.207;
@@ -252,11 +258,7 @@ TEST(RevetmentBuild, PlanIsDeterministicAndOverlapFree) {
 // lowest gap (an even layer of the planned thickness). 1:3 reach of 1 m, layer of 2 Dn50: the
 // stones' centres measured from the core surface.
 TEST(RevetmentBuild, PlacementCandidatesFillTheLayerEvenly) {
-  RevetmentSettings s;
-  s.length = 1.0;
-  s.slope = 3.0;
-  s.crestHeight = 0.22;
-  s.toeY = 0.75;
+  RevetmentSettings s = flumeOneToThree(1.0);
   s.ballsPerClump = 8;
   s.templatesPerShape = 2;
   const RevetmentGeometry g(s);
