@@ -4,8 +4,8 @@
 # revetment), y across from the left wall (the revetment's wall), z up from the bottom.
 #
 # Revetment (docs/revetment.md): rigid core with a berm 0.22 m high from the wall to y = 0.09 m,
-# then the 1:3 slope down to the toe at y = 0.75 m (the armor layer reaches the bottom at
-# y = 1.44 m, next to the right wall: the flatter slope takes the whole width); two-stone-thick armor layer (0.218 m = 2 Dn50)
+# then the 1:3 slope down to the toe at y = 0.75 m (the armor layer ends against a toe wall at
+# y = 0.82 m; the flatter slope takes half the width); two-stone-thick armor layer (0.218 m = 2 Dn50)
 # of CP90/250 stones, density 2650 kg/m^3 (2300: --set dem.revetment.density=2300); ramps of
 # 0.5 m at both ends narrow and widen the flow section; 1.5 m of straight flume before and
 # after. The paper's calibrated linear contact model (mu 5.5, kn = ks = 1e8 N/m, beta 0.4).
@@ -14,7 +14,7 @@
 # and the stones left to settle between steps (the revetment is not rebuilt). v is the mean
 # velocity in the narrowed section over the revetment (the flume reached 1.5 m/s at most in the
 # free section, "more where obstructed"): the free section is 1.911 m^2, core and armor layer
-# block 0.32 m^2, so the inlet (free-section) bulk velocity is 0.83 v.
+# block 0.26 m^2, so the inlet (free-section) bulk velocity is 0.866 v.
 # Run: armorflow run configs/flume/flume-1to3.yaml --out runs/flume-1to3
 # Plots: /usr/bin/python3 scripts/flume_report.py runs/flume-1to3   (docs/flume.md)
 run:
@@ -30,11 +30,11 @@ fluid: {density: 1000, viscosity: 1.0e-3}
 gravity: [0, 0, -9.81]
 
 flow:
-  steps:                    # inlet bulk velocity = 0.83 x (1.0, 1.4, 1.7, 2.0) m/s
-    - {velocity: 0.83, duration: 40}
-    - {velocity: 1.16, duration: 40}
-    - {velocity: 1.41, duration: 40}
-    - {velocity: 1.66, duration: 40}
+  steps:                    # inlet bulk velocity = 0.866 x (1.0, 1.4, 1.7, 2.0) m/s
+    - {velocity: 0.866, duration: 40}
+    - {velocity: 1.21, duration: 40}
+    - {velocity: 1.47, duration: 40}
+    - {velocity: 1.73, duration: 40}
   settle_duration: 1.0
 
 coupling:
@@ -86,6 +86,14 @@ dem:
     density: 2650
     balls_per_clump: 8
     seed: 1
+    # Built as a two-stone layer down to the toe (session 10, docs/flume.md): each stone placed
+    # at the spot of 16 nearest the core (the layer filled from its lowest gap, not rained into
+    # piles), and the layer ending in its end face through the core toe against a toe wall as
+    # high as the layer there (t cos(alpha) = 0.207 m) instead of thinning out in a wedge of single
+    # stones on the flume floor.
+    placement_candidates: 16
+    toe_wall_position: end_face
+    toe_wall_height: 0.207
 
 cfd:
   boundary:
