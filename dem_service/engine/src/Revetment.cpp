@@ -218,9 +218,7 @@ RevetmentPlan planRevetment(const RevetmentSettings& s, const RevetmentGeometry&
         bestHeight = h;
       }
     }
-    const Vec3& p = best;
-    const double z = best.z();
-    st.position = Vec3(p.x(), p.y(), z);
+    st.position = best;
     for (const auto& b : rel) placed.add({st.position + b.centre, b.radius});
     plan.stones.push_back(st);
   }

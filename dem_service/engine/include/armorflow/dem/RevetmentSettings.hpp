@@ -33,8 +33,8 @@ struct RevetmentSettings {
   double rampUpstream = 0.0;    // length of the upstream ramp (0: none)
   double rampDownstream = 0.0;  // length of the downstream ramp (0: none)
   bool endWalls = true;         // planes at x = 0 and x = L holding the stones
-  // Toe wall: a vertical strip along the foot of the layer (where the layer's outer surface meets
-  // the bottom, y = toe + thickness / n_y), this high; 0: none (stones then roll onto the bottom).
+  // Toe wall: a vertical strip along the foot of the layer (at toeWallPosition), this high; 0: none
+  // (stones then roll onto the bottom).
   double toeWallHeight = 0.218;
   ToeWallPosition toeWallPosition = ToeWallPosition::Foot;
   double layerThickness = 0.218;  // armour layer thickness normal to the slope (2 Dn50)
