@@ -63,10 +63,10 @@ class ColumnHash {
 };
 
 // Smallest distance of a ball centre from the core surface and the walls, minus its radius.
-double clearance(const BallSpec& b, const std::vector<PolygonWall>& core,
+double clearance(const BallSpec& b, const std::vector<PolygonWall>& walls,
                  const std::vector<PlaneWall>& planes) {
   double c = 1e300;
-  for (const auto& t : core)
+  for (const auto& t : walls)
     c = std::min(c, (b.centre - t.closestPoint(b.centre)).norm() - b.radius);
   for (const auto& p : planes) c = std::min(c, p.signedDistance(b.centre) - b.radius);
   return c;
@@ -117,9 +117,12 @@ RevetmentPlan planRevetment(const RevetmentSettings& s, const RevetmentGeometry&
     acc += 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).norm();
     cum.push_back(acc);
   }
-  std::vector<PolygonWall> core;
-  for (const auto& t : tris) core.emplace_back(t);
-  for (const auto& q : g.toeWall()) core.emplace_back(q);
+  // The core's faces (for the height above the core) and every wall a stone must clear while
+  // lowered: those faces and the toe wall.
+  std::vector<PolygonWall> coreFaces;
+  for (const auto& t : tris) coreFaces.emplace_back(t);
+  std::vector<PolygonWall> walls = coreFaces;
+  for (const auto& q : g.toeWall()) walls.emplace_back(q);
   const std::vector<PlaneWall>& planes = g.planes();
 
   double maxBall = 0.0;
@@ -183,7 +186,7 @@ RevetmentPlan planRevetment(const RevetmentSettings& s, const RevetmentGeometry&
         double worst = 1e300;
         for (const auto& b : rel)
           worst = std::min(worst,
-                           clearance({Vec3(p.x(), p.y(), z) + b.centre, b.radius}, core, planes));
+                           clearance({Vec3(p.x(), p.y(), z) + b.centre, b.radius}, walls, planes));
         if (worst >= gap * 0.5) break;
         z += gap - worst;
       }
@@ -204,8 +207,7 @@ RevetmentPlan planRevetment(const RevetmentSettings& s, const RevetmentGeometry&
     // first spot (rained at random).
     const auto aboveCore = [&](const Vec3& c) {
       double d = 1e300;
-      for (std::size_t k = 0; k < tris.size(); ++k)
-        d = std::min(d, (c - core[k].closestPoint(c)).norm());
+      for (const auto& f : coreFaces) d = std::min(d, (c - f.closestPoint(c)).norm());
       return d;
     };
     Vec3 best = candidate();
