@@ -2,6 +2,7 @@
 """Side-by-side displaced-stone fractions of flume campaigns (docs/flume.md, "told apart").
 
     scripts/flume_compare.py OUT.png RUN_DIR[=LABEL] RUN_DIR[=LABEL] ... [--velocities 1.0,1.4,1.7,2.0]
+    scripts/flume_compare.py OUT.png EARLIER.csv[=LABEL] RUN_DIR[=LABEL] ...
 
 Reads each RUN_DIR/analysis.h5 (written by scripts/flume_report.py) and plots, per flow step, the
 percentage of the revetment's stones displaced by more than each threshold (the counts without
@@ -14,6 +15,10 @@ dem.revetment.seed): the plot shows their median percentage per step with the ba
 smallest to the largest member, and OUT-ensemble.csv holds, per label, step and threshold, the
 members that reached that step, the median, smallest and largest count and percent. One run of
 a layer says little about an onset: two layers of one config can differ as much as two models.
+
+An argument ending in .csv is an earlier OUT.csv of this script: its runs join the comparison
+with their counts and labels (=LABEL gives all of them that label), so an ensemble can grow over
+sessions without keeping every run directory.
 Debian python only: python3-h5py, python3-numpy, python3-matplotlib.
 Exit codes: 0 success, 1 bad command line, 2 input missing or incomplete, 7 output not writable.
 """
@@ -44,10 +49,51 @@ def read_counts(run_dir):
     return rows
 
 
+TABLE_HEADER = ["run", "label", "step", "velocity", "threshold_dn50", "count", "stones", "percent"]
+
+
+def read_table(path, label=""):
+    """The runs of an earlier OUT.csv: [(run, label, rows)] with rows as read_counts gives them."""
+    with open(path, newline="") as fh:
+        lines = list(csv.reader(fh))
+    if not lines or lines[0] != TABLE_HEADER:
+        raise ValueError(f"{path}: line 1 is {lines[0] if lines else 'missing'}; expected the header "
+                         f"{','.join(TABLE_HEADER)} of a flume_compare table")
+    runs = {}
+    for n, row in enumerate(lines[1:], start=2):
+        if not row:
+            continue
+        if len(row) != len(TABLE_HEADER):
+            raise ValueError(f"{path}: line {n} has {len(row)} fields; expected {len(TABLE_HEADER)}")
+        try:
+            step, th, count, stones = int(row[2]), float(row[4]), int(row[5]), int(row[6])
+        except ValueError:
+            raise ValueError(f"{path}: line {n}: step, threshold_dn50, count and stones must be numbers, "
+                             f"got {row[2]}, {row[4]}, {row[5]}, {row[6]}") from None
+        if count < 0 or stones <= 0 or count > stones:
+            raise ValueError(f"{path}: line {n}: count {count} of {stones} stones; expected "
+                             f"0 <= count <= stones and stones > 0")
+        run = runs.setdefault(row[0], {"label": label or row[1], "steps": {}})
+        run["steps"].setdefault(step, {"stones": stones, "counts": {}})["counts"][th] = count
+    out = []
+    for name, run in runs.items():
+        rows = []
+        for k in sorted(run["steps"]):
+            st = run["steps"][k]
+            ths = list(st["counts"])
+            rows.append((k, ths, [st["counts"][t] for t in ths], st["stones"]))
+        if any(r[1] != rows[0][1] for r in rows):
+            raise ValueError(f"{path}: run {name} has different thresholds in different steps")
+        out.append((name, run["label"], rows))
+    if not out:
+        raise ValueError(f"{path}: no rows below the header")
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("out", help="output PNG (a CSV of the same name is written next to it)")
-    ap.add_argument("runs", nargs="+", help="RUN_DIR or RUN_DIR=LABEL")
+    ap.add_argument("runs", nargs="+", help="RUN_DIR or RUN_DIR=LABEL, or an earlier OUT.csv[=LABEL]")
     ap.add_argument("--velocities", default="", help="step labels in m/s, comma-separated")
     try:
         args = ap.parse_args(argv)
@@ -59,7 +105,10 @@ def main(argv=None):
     for spec in args.runs:
         d, _, label = spec.partition("=")
         try:
-            runs.append((d, label or os.path.basename(os.path.normpath(d)), read_counts(d)))
+            if d.endswith(".csv"):
+                runs.extend(read_table(d, label))
+            else:
+                runs.append((d, label or os.path.basename(os.path.normpath(d)), read_counts(d)))
         except (ValueError, OSError, KeyError) as e:
             sys.stderr.write(f"flume_compare: {e}\n")
             return 2
@@ -111,7 +160,7 @@ def main(argv=None):
         fig.savefig(args.out, dpi=110)
         with open(os.path.splitext(args.out)[0] + ".csv", "w", newline="") as fh:
             w = csv.writer(fh)
-            w.writerow(["run", "label", "step", "velocity", "threshold_dn50", "count", "stones", "percent"])
+            w.writerow(TABLE_HEADER)
             w.writerows(table)
         with open(os.path.splitext(args.out)[0] + "-ensemble.csv", "w", newline="") as fh:
             w = csv.writer(fh)

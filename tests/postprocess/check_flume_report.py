@@ -332,6 +332,31 @@ def main():
             ("single", 1, 0.5): ["1", "0.0", "0", "0", "0.0", "0.0", "0.0"]}
     check(len(ens) == 12 and all(got.get(k) == v for k, v in want.items()),
           f"flume_compare ensemble rows {[(k, got.get(k)) for k in want]} == {want}")
+    # The same ensemble grown from the table of an earlier comparison: the three members read
+    # back from compare.csv plus the run directory again give the same medians with 4 members.
+    table = os.path.join(tmp, "earlier.csv")
+    with open(os.path.join(tmp, "compare.csv")) as src, open(table, "w") as dst:
+        dst.write("".join(l for l in src if ",single," not in l))
+    r = subprocess.run(["/usr/bin/python3", cmp_script, out_png, table, tmp + "=layers",
+                        "--velocities", "1.0,1.4"], capture_output=True, text=True)
+    ens = [x.split(",") for x in open(os.path.join(tmp, "compare-ensemble.csv")).read().split("\n")[1:] if x]
+    got = {(e[0], int(e[1]), float(e[3])): e[4:] for e in ens}
+    check(r.returncode == 0 and "4 run(s) in 1 label(s)" in r.stdout
+          and got.get(("layers", 1, 0.25)) == ["4", "0.5", "0", "2", "25.0", "0.0", "100.0"]
+          and got.get(("layers", 1, 1.0)) == ["4", "0.0", "0", "1", "0.0", "0.0", "50.0"],
+          f"flume_compare from an earlier table: 4 members, step 1 {got.get(('layers', 1, 0.25))} "
+          f"({r.stdout.strip()} {r.stderr.strip()})")
+    with open(table, "a") as fh:
+        fh.write(f"{tmp},layers,2,1.4,0.25,3,2,150.0\n")
+    bad_line = len(open(table).read().splitlines())
+    r = subprocess.run(["/usr/bin/python3", cmp_script, out_png, table], capture_output=True, text=True)
+    check(r.returncode == 2 and f"earlier.csv: line {bad_line}: count 3 of 2 stones" in r.stderr,
+          f"flume_compare table with more stones displaced than the layer has: exit 2, line named ({r.stderr.strip()})")
+    with open(table, "w") as fh:
+        fh.write("run,label,step\n")
+    r = subprocess.run(["/usr/bin/python3", cmp_script, out_png, table], capture_output=True, text=True)
+    check(r.returncode == 2 and "line 1 is" in r.stderr and "expected the header" in r.stderr,
+          f"flume_compare table with a wrong header: exit 2, named ({r.stderr.strip()})")
     with h5py.File(os.path.join(members[2], "analysis.h5"), "r+") as f:
         f["steps/1/displaced_counts_layer"].attrs["thresholds"] = [0.3, 0.5, 1.0]
     r = subprocess.run(["/usr/bin/python3", cmp_script, out_png] + [m + "=layers" for m in members],
