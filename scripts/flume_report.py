@@ -279,6 +279,55 @@ def displacement(prev, cur):
     return common, disp, unmatched
 
 
+def layer_geometry(run_dir):
+    """The revetment's plan geometry from the run's config.yaml (dem.revetment, the defaults of
+    dem/RevetmentSettings.hpp): dict with L, slope, toe, t, end_face, up, down; or (None, reason)
+    when there is none."""
+    cfg = os.path.join(run_dir, "config.yaml")
+    try:
+        import yaml
+        with open(cfg) as fh:
+            doc = yaml.safe_load(fh) or {}
+    except Exception as e:  # noqa: BLE001 - a missing, unreadable or malformed config
+        return None, f"no layer geometry ({cfg}: {e})"
+    dem = doc.get("dem") or {}
+    if dem.get("scenario") != "revetment":
+        return None, "not a revetment scenario"
+    r = dem.get("revetment") or {}
+    return {"L": float(r.get("length", 1.0)), "slope": float(r.get("slope", 1.0)),
+            "toe": float(r.get("toe_y", 0.60)), "t": float(r.get("layer_thickness", 0.218)),
+            "end_face": (r.get("toe_wall_position", "foot") == "end_face"
+                         and float(r.get("toe_wall_height", 0.218)) > 0.0),
+            "up": float(r.get("ramp_upstream", 0.0)),
+            "down": float(r.get("ramp_downstream", 0.0))}, ""
+
+
+def ramp_factor(x, geo):
+    """r(x) of the section: 0 at a reach end, 1 past the ramp (RevetmentGeometry)."""
+    ramp = np.ones_like(np.asarray(x, dtype=float))
+    if geo["up"] > 0:
+        ramp = np.minimum(ramp, np.clip(x / geo["up"], 0.0, 1.0))
+    if geo["down"] > 0:
+        ramp = np.minimum(ramp, np.clip((geo["L"] - x) / geo["down"], 0.0, 1.0))
+    return ramp
+
+
+def exposed_core(hmap, x0, y0, dx, geo):
+    """The core's plan area (0 <= x <= L, 0 <= y <= r(x) toe_y: berm and slope seen from above)
+    and the part of it no stone covers in a scan: (exposed m^2, plan area m^2). The plan area is
+    exact (toe_y (L - ramps / 2)); the covered part counts the scan points with a stone inside
+    it, dx^2 each."""
+    L, toe = geo["L"], geo["toe"]
+    area = toe * (L - 0.5 * min(geo["up"], L) - 0.5 * min(geo["down"], L))
+    ny, nx = hmap.shape
+    xs = x0 + dx * np.arange(nx)
+    ys = y0 + dx * np.arange(ny)
+    inside = (ys[:, None] <= ramp_factor(xs, geo)[None, :] * toe) & (ys[:, None] >= 0.0) \
+        & (xs[None, :] >= 0.0) & (xs[None, :] <= L)
+    covered = float(np.count_nonzero(inside & np.isfinite(hmap))) * dx * dx
+    return max(area - covered, 0.0), area
+
+
 def loose_stones(run_dir, first_scan, dn50):
     """Ids of stones that the revetment build left outside the armour layer (on the flume floor
     beyond the layer's foot or beyond the reach), from the run's config.yaml (dem.revetment) and
@@ -292,30 +341,12 @@ def loose_stones(run_dir, first_scan, dn50):
     toe_wall_position: end_face and a toe wall, the wall at y = r(x) toe_y + t sin(alpha)
     (RevetmentGeometry::footY).
     Returns (ids, description) or (None, reason) when the run is not a revetment scenario."""
-    cfg = os.path.join(run_dir, "config.yaml")
-    try:
-        import yaml
-        with open(cfg) as fh:
-            doc = yaml.safe_load(fh) or {}
-    except Exception as e:  # noqa: BLE001 - a missing, unreadable or malformed config
-        return None, f"no layer geometry ({cfg}: {e})"
-    dem = doc.get("dem") or {}
-    if dem.get("scenario") != "revetment":
-        return None, "not a revetment scenario"
-    r = dem.get("revetment") or {}
-    L = float(r.get("length", 1.0))
-    slope = float(r.get("slope", 1.0))
-    toe = float(r.get("toe_y", 0.60))
-    t = float(r.get("layer_thickness", 0.218))  # the defaults of dem/RevetmentSettings.hpp
-    end_face = (r.get("toe_wall_position", "foot") == "end_face"
-                and float(r.get("toe_wall_height", 0.218)) > 0.0)
-    up, down = float(r.get("ramp_upstream", 0.0)), float(r.get("ramp_downstream", 0.0))
+    geo, reason = layer_geometry(run_dir)
+    if geo is None:
+        return None, reason
+    L, slope, toe, t, end_face = geo["L"], geo["slope"], geo["toe"], geo["t"], geo["end_face"]
     x, y = first_scan["position"][:, 0], first_scan["position"][:, 1]
-    ramp = np.ones_like(x)
-    if up > 0:
-        ramp = np.minimum(ramp, np.clip(x / up, 0.0, 1.0))
-    if down > 0:
-        ramp = np.minimum(ramp, np.clip((L - x) / down, 0.0, 1.0))
+    ramp = ramp_factor(x, geo)
     sin_a = 1.0 / np.sqrt(1.0 + slope * slope)
     foot = ramp * toe + (t * sin_a if end_face else t / sin_a)
     floor = float((first_scan["ball_position"][:, 2] - first_scan["ball_radius"]).min())
@@ -550,6 +581,8 @@ def main(argv=None):
 
     maps = [height_map(s["ball_position"], s["ball_radius"], x0, y0, dx, nx, ny) for s in scans]
     loose, loose_desc = loose_stones(args.run_dir, scans[0], float(np.median(scans[0]["diameter"])))
+    geo, _ = layer_geometry(args.run_dir)
+    exposed = None if geo is None else [exposed_core(m, x0, y0, dx, geo) for m in maps]
     steps = []
     for k in range(1, len(scans)):
         prev, cur = scans[k - 1], scans[k]
@@ -595,6 +628,15 @@ def main(argv=None):
             write_ds(f, "initial/height_map", maps[0], "m", x0=x0, y0=y0, dx=dx,
                      snapshot=scans[0]["name"], time=scans[0]["time"],
                      layout="[ny, nx]; row j is y0 + j dx, column i is x0 + i dx; NaN: no stone")
+            exposure_meaning = ("plan area of the core (0 <= x <= length, 0 <= y <= ramp(x) toe_y) "
+                                "that no stone covers in this scan")
+
+            def write_exposed(g, k):
+                a, area = exposed[k]
+                write_ds(g, "exposed_core_area", np.float64(a), "m^2", core_plan_area=area,
+                         fraction=a / area if area > 0 else np.nan, meaning=exposure_meaning)
+            if exposed is not None:
+                write_exposed(f["initial"], 0)
             if loose is not None:
                 write_ds(f, "loose_stones", loose, "1", meaning="ids of stones the build left "
                          "outside the armour layer: " + loose_desc)
@@ -610,6 +652,8 @@ def main(argv=None):
                 write_ds(g, "displacement", s["disp"].reshape(-1, 3), "m",
                          meaning="position in this scan minus position in the previous, per id")
                 write_ds(g, "id", s["ids"].astype(np.uint64), "1", unmatched=s["unmatched"])
+                if exposed is not None:
+                    write_exposed(g, s["k"])
                 write_ds(g, "displaced_counts", s["counts"], "1",
                          thresholds=np.array(thresholds), thresholds_unit="Dn50", dn50=s["dn50"],
                          meaning="stones with |displacement| > threshold x Dn50")
@@ -652,13 +696,21 @@ def main(argv=None):
         return 7
 
     print(f"flume_report: {len(steps)} flow step(s), grid {nx} x {ny} at {dx * 1000:g} mm -> {out}")
+
+    def exposure(k):
+        if exposed is None:
+            return ""
+        a, area = exposed[k]
+        return f"; core exposed {a:.4f} m^2 ({100.0 * a / area:.1f} % of its plan area)" if area > 0 else ""
+    if exposed is not None:
+        print(f"  built layer (t = {scans[0]['time']:.4g} s):{exposure(0)[1:]}")
     for s in steps:
         c = ", ".join(f">{t:g}Dn50: {n}" for t, n in zip(thresholds, s["counts"]))
         extra = ""
         if s["counts_layer"] is not None and len(loose):
             extra = (f"; without the {len(loose)} loose stone(s) the build left outside the layer: "
                      + ", ".join(str(n) for n in s["counts_layer"]))
-        print(f"  step {s['k']} (t = {s['time']:.4g} s): displaced {c}{extra}")
+        print(f"  step {s['k']} (t = {s['time']:.4g} s): displaced {c}{extra}{exposure(s['k'])}")
     for p in written:
         print(f"  plot {p}")
     return 0

@@ -367,6 +367,34 @@ def main():
                        capture_output=True, text=True)
     check(r.returncode == 2 and "analysis.h5: missing" in r.stderr, f"flume_compare without analysis.h5: exit 2 ({r.stderr.strip()})")
 
+    # 7b. the exposed core: with a core of plan 1.0 m x 0.4 m (no ramps) holding all five balls,
+    # the built layer covers the union of five discs of radius R, two of them (stone 11) 0.045 m
+    # apart: 5 pi R^2 - lens = 0.042822 m^2, so 0.357178 m^2 of the core are exposed. The scan
+    # counts 5 mm points: a disc of 11 points' radius is counted to < 1 % of its area. Stone 13
+    # moves within the core without touching another stone: the exposure stays. With ramps of
+    # 0.2 m at both ends the plan area is 0.4 x (1 - 0.2) = 0.32 m^2.
+    core = os.path.join(tmp, "core")
+    os.makedirs(core, exist_ok=True)
+    shutil.copy(os.path.join(tmp, "results.h5"), core)
+    union = 5 * np.pi * R ** 2 - (2 * R ** 2 * np.arccos(0.045 / (2 * R))
+                                  - 0.0225 * np.sqrt(4 * R ** 2 - 0.045 ** 2))
+    for ramps, area in ((0.0, 0.4), (0.2, 0.32)):
+        with open(os.path.join(core, "config.yaml"), "w") as fh:
+            fh.write("dem:\n  scenario: revetment\n  revetment: {length: 1.0, slope: 1.0, toe_y: 0.4, "
+                     f"ramp_upstream: {ramps}, ramp_downstream: {ramps}}}\n")
+        r = run([core, "--grid", str(DX), "--floor", "0", "--no-plots"])
+        with h5py.File(os.path.join(core, "analysis.h5"), "r") as f:
+            e0 = f["initial/exposed_core_area"]
+            got = [float(e0[()])] + [float(f[f"steps/{k}/exposed_core_area"][()]) for k in (1, 2)]
+            plan, unit = float(e0.attrs["core_plan_area"]), e0.attrs["unit"]
+        check(r.returncode == 0 and abs(plan - area) < 1e-12 and unit in ("m^2", b"m^2")
+              and f"({100 * got[1] / area:.1f} % of its plan area)" in r.stdout,
+              f"exposed core, ramps {ramps} m: plan area {plan} == {area} m^2, printed ({r.stdout.strip()[-90:]})")
+        if ramps == 0.0:
+            check(abs(got[0] - (area - union)) < 0.01 * union and max(got) - min(got) < 0.01 * union,
+                  f"exposed core {got} == {area - union:.6f} m^2 (0.4 - the five discs) within 1 % of "
+                  "the discs' area, unchanged by a move within the core")
+
     # 8. errors: missing file, no snapshots
     empty = tempfile.mkdtemp(prefix="flume-report-empty-")
     r = run([empty])
