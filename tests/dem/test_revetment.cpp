@@ -504,6 +504,52 @@ TEST(RevetmentBuild, LooseStonesOnTheFloorAreRemoved) {
   EXPECT_EQ(a.str(), b.str());
 }
 
+// Put back instead of removed (replace_loose_stones): the small 1:1 reach ending against a low toe
+// beam (half the layer's height at its end face) loses stones over it in the build. Removed,
+// they are gone; put back into the settled layer's lowest gaps, fewer are lost in all (those
+// still outside after the put-back rounds), the layer keeps more of its planned stones and none
+// of them lies outside it, and a second build from the cache is the same scene bit for bit.
+TEST(RevetmentBuild, LooseStonesPutBackKeepTheLayersStones) {
+  namespace fs = std::filesystem;
+  RevetmentSettings s = smallRevetment();
+  s.length = 0.3;
+  s.stoneCount = 30;  // 1.5 x what the layer holds: the stones pile at the toe and spill
+  s.placementCandidates = 16;
+  s.toeWallPosition = ToeWallPosition::EndFace;
+  s.toeWallHeight = 0.5 * s.layerThickness * std::cos(M_PI / 4.0);
+  const RevetmentGeometry geom(s);
+  Scene removedScene;
+  const RevetmentReport rr = buildRevetment(s, removedScene);
+  ASSERT_GE(rr.removedStones.size(), 2u) << "the test needs a build that loses stones";
+
+  s.replaceLooseStones = true;
+  const fs::path dir = armorflow::testing::freshTempDir("revreplace");
+  s.cacheFile = (dir / "replace.state").string();
+  Scene putBack;
+  const RevetmentReport rp = buildRevetment(s, putBack);
+  std::printf("planned %zu: removed %zu without, %zu with the put-back rounds\n",
+              rr.bodies.size() + rr.removedStones.size(), rr.removedStones.size(),
+              rp.removedStones.size());
+  EXPECT_FALSE(rp.fromCache);
+  EXPECT_TRUE(rp.settled);
+  EXPECT_LT(rp.removedStones.size(), rr.removedStones.size());
+  EXPECT_EQ(rp.bodies.size() + rp.removedStones.size(), rr.bodies.size() + rr.removedStones.size());
+  EXPECT_GT(rp.totalMass, rr.totalMass);
+  for (std::size_t k = 0; k < rp.bodies.size(); ++k)
+    EXPECT_FALSE(
+        outsideLayer(s, geom, putBack.bodies().position[rp.bodies[k]], rp.meanNominalDiameter))
+        << "stone " << k;
+
+  Scene again;
+  const RevetmentReport ra = buildRevetment(s, again);
+  EXPECT_TRUE(ra.fromCache);
+  EXPECT_EQ(ra.removedStones, rp.removedStones);
+  std::ostringstream a(std::ios::binary), b(std::ios::binary);
+  putBack.save(a);
+  again.save(b);
+  EXPECT_EQ(a.str(), b.str());
+}
+
 // Build cache: the second build with the same cache file skips the settling and leaves the scene
 // bit for bit as the first (its whole saved state, and the state after 0.05 s more); a damaged
 // file is refused with a warning and the layer settled again, to the same state. (A file of
@@ -596,6 +642,22 @@ TEST(RevetmentConfigTest, DeclaresReadsAndRefuses) {
     const std::string what = e.what();
     EXPECT_NE(what.find("revetment.toe_wall_position"), std::string::npos) << what;
     EXPECT_NE(what.find("end_face"), std::string::npos) << what;
+  }
+  EXPECT_FALSE(s.replaceLooseStones);  // the default
+  const auto putBack = config::Document::fromString(
+      "revetment:\n  slope: 3\n  crest_height: 0.2\n  toe_y: 0.7\n  replace_loose_stones: true\n");
+  config::validateOrThrow(putBack, dem);
+  EXPECT_TRUE(readRevetmentSettings(config::Config(putBack, dem)).replaceLooseStones);
+  const auto putBackAlone = config::Document::fromString(
+      "revetment:\n  slope: 3\n  crest_height: 0.2\n  toe_y: 0.7\n  replace_loose_stones: true\n"
+      "  remove_loose_stones: false\n");
+  try {
+    (void)readRevetmentSettings(config::Config(putBackAlone, dem));
+    FAIL() << "replace_loose_stones without remove_loose_stones was accepted";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("revetment.replace_loose_stones = true"), std::string::npos) << what;
+    EXPECT_NE(what.find("revetment.remove_loose_stones = true"), std::string::npos) << what;
   }
   const auto bad = config::Document::fromString("revetment:\n  slope: 3\n  toe_y: 0.5\n");
   const config::Config cb(bad, dem);

@@ -72,6 +72,127 @@ double clearance(const BallSpec& b, const std::vector<PolygonWall>& walls,
   return c;
 }
 
+// Places stones onto the core and the stones placed before (planRevetment; the re-placement of
+// loose stones in buildRevetment): a stone's centre of mass over a point uniform on the core
+// surface, kept inside the vertical walls, lowered from above: lowest ball just above the core
+// surface, lifted until clear of the walls, then onto the placed balls (the surface is a height
+// field, so lifting keeps it clear). Of s.placementCandidates such spots the one where the stone
+// comes to lie lowest above the core (its centre nearest to the core surface: a builder filling
+// the lowest gap first); 1: the first spot (rained at random).
+class LayerPlacer {
+ public:
+  LayerPlacer(const RevetmentSettings& s, const RevetmentGeometry& g, double maxBall)
+      : s_(s),
+        g_(g),
+        tris_(g.coreTriangles()),
+        planes_(g.planes()),
+        maxBall_(maxBall),
+        placed_(2.0 * maxBall) {
+    // Triangles weighted by area, for points uniform on the core surface.
+    for (const auto& t : tris_) {
+      acc_ += 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).norm();
+      cum_.push_back(acc_);
+    }
+    // The core's faces (for the height above the core) and every wall a stone must clear while
+    // lowered: those faces and the toe wall.
+    for (const auto& t : tris_) coreFaces_.emplace_back(t);
+    walls_ = coreFaces_;
+    for (const auto& q : g.toeWall()) walls_.emplace_back(q);
+  }
+
+  void add(const BallSpec& b) { placed_.add(b); }
+
+  // The centre of mass for a stone of balls `rel` (relative to its centre of mass, world axes).
+  Vec3 place(const std::vector<BallSpec>& rel, double nominalDiameter, RevetmentRandom& rng) const {
+    Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+    for (const auto& b : rel) {
+      lo = lo.cwiseMin(b.centre - Vec3::Constant(b.radius));
+      hi = hi.cwiseMax(b.centre + Vec3::Constant(b.radius));
+    }
+    const double gap = 1e-4 * nominalDiameter;
+    Vec3 best = candidate(rel, lo, hi, gap, rng);
+    double bestHeight = s_.placementCandidates > 1 ? aboveCore(best) : 0.0;
+    for (int k = 1; k < s_.placementCandidates; ++k) {
+      const Vec3 c = candidate(rel, lo, hi, gap, rng);
+      const double h = aboveCore(c);
+      if (h < bestHeight) {
+        best = c;
+        bestHeight = h;
+      }
+    }
+    return best;
+  }
+
+ private:
+  Vec3 candidate(const std::vector<BallSpec>& rel, const Vec3& lo, const Vec3& hi, double gap,
+                 RevetmentRandom& rng) const {
+    const double pick = rng.uniform() * acc_;
+    const std::size_t ti = std::min<std::size_t>(
+        static_cast<std::size_t>(std::upper_bound(cum_.begin(), cum_.end(), pick) - cum_.begin()),
+        tris_.size() - 1);
+    double r1 = rng.uniform(), r2 = rng.uniform();
+    if (r1 + r2 > 1.0) {
+      r1 = 1.0 - r1;
+      r2 = 1.0 - r2;
+    }
+    const auto& t = tris_[ti];
+    Vec3 p = t[0] + r1 * (t[1] - t[0]) + r2 * (t[2] - t[0]);
+    if (s_.endWalls) p.x() = std::clamp(p.x(), gap - lo.x(), s_.length - gap - hi.x());
+    p.y() = std::clamp(p.y(), gap - lo.y(), s_.width - gap - hi.y());
+    double z = -1e300;
+    for (const auto& b : rel) {
+      const Vec3 c = p + b.centre;
+      z = std::max(z, g_.coreHeight(c.x(), c.y()) + b.radius - b.centre.z());
+    }
+    z += gap;
+    for (int it = 0; it < 50; ++it) {
+      double worst = 1e300;
+      for (const auto& b : rel)
+        worst = std::min(worst,
+                         clearance({Vec3(p.x(), p.y(), z) + b.centre, b.radius}, walls_, planes_));
+      if (worst >= gap * 0.5) break;
+      z += gap - worst;
+    }
+    for (const auto& b : rel) {
+      const Vec3 c(p.x() + b.centre.x(), p.y() + b.centre.y(), 0.0);
+      placed_.forNear(c, b.radius + maxBall_, [&](const BallSpec& o) {
+        const double sum = b.radius + o.radius;
+        const double dh2 = (c.x() - o.centre.x()) * (c.x() - o.centre.x()) +
+                           (c.y() - o.centre.y()) * (c.y() - o.centre.y());
+        if (dh2 >= sum * sum) return;
+        z = std::max(z, o.centre.z() + std::sqrt(sum * sum - dh2) - b.centre.z() + gap);
+      });
+    }
+    return Vec3(p.x(), p.y(), z);
+  }
+
+  double aboveCore(const Vec3& c) const {
+    double d = 1e300;
+    for (const auto& f : coreFaces_) d = std::min(d, (c - f.closestPoint(c)).norm());
+    return d;
+  }
+
+  const RevetmentSettings& s_;
+  const RevetmentGeometry& g_;
+  const std::vector<std::vector<Vec3>>& tris_;
+  const std::vector<PlaneWall>& planes_;
+  double maxBall_;
+  std::vector<double> cum_;
+  double acc_ = 0.0;
+  std::vector<PolygonWall> coreFaces_, walls_;
+  ColumnHash placed_;
+};
+
+// The largest ball radius any stone of the grading can have.
+double largestBall(const std::vector<ClumpTemplate>& templates,
+                   const StoneMassDistribution& masses) {
+  double maxBall = 0.0;
+  const double dnMax = masses.nominalDiameter(masses.massMax());
+  for (const auto& t : templates)
+    for (const auto& b : t.balls) maxBall = std::max(maxBall, b.radius * dnMax);
+  return maxBall;
+}
+
 }  // namespace
 
 std::vector<BallSpec> RevetmentPlan::worldBalls(std::size_t i) const {
@@ -109,27 +230,7 @@ RevetmentPlan planRevetment(const RevetmentSettings& s, const RevetmentGeometry&
                              plan.layerVolume * (1.0 - s.targetPorosity) / plan.meanStoneVolume));
   if (n == 0) throw configError("revetment: the layer holds no stone; enlarge the geometry");
 
-  // Triangles weighted by area, for points uniform on the core surface.
-  const auto& tris = g.coreTriangles();
-  std::vector<double> cum;
-  double acc = 0.0;
-  for (const auto& t : tris) {
-    acc += 0.5 * (t[1] - t[0]).cross(t[2] - t[0]).norm();
-    cum.push_back(acc);
-  }
-  // The core's faces (for the height above the core) and every wall a stone must clear while
-  // lowered: those faces and the toe wall.
-  std::vector<PolygonWall> coreFaces;
-  for (const auto& t : tris) coreFaces.emplace_back(t);
-  std::vector<PolygonWall> walls = coreFaces;
-  for (const auto& q : g.toeWall()) walls.emplace_back(q);
-  const std::vector<PlaneWall>& planes = g.planes();
-
-  double maxBall = 0.0;
-  const double dnMax = masses.nominalDiameter(masses.massMax());
-  for (const auto& t : plan.templates)
-    for (const auto& b : t.balls) maxBall = std::max(maxBall, b.radius * dnMax);
-  ColumnHash placed(2.0 * maxBall);
+  LayerPlacer placer(s, g, largestBall(plan.templates, masses));
 
   for (std::size_t i = 0; i < n; ++i) {
     PlannedStone st;
@@ -146,82 +247,15 @@ RevetmentPlan planRevetment(const RevetmentSettings& s, const RevetmentGeometry&
     st.mass = masses.sample(rng);
     st.nominalDiameter = masses.nominalDiameter(st.mass);
     st.orientation = rng.rotation();
-    // Balls relative to the centre of mass and their bounding box.
+    // Balls relative to the centre of mass.
     const Mat3 R = st.orientation.toRotationMatrix();
     const ClumpTemplate& tpl = plan.templates[st.templateIndex];
     std::vector<BallSpec> rel;
     for (const auto& b : tpl.balls)
       rel.push_back({R * (b.centre * st.nominalDiameter), b.radius * st.nominalDiameter});
-    Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
-    for (const auto& b : rel) {
-      lo = lo.cwiseMin(b.centre - Vec3::Constant(b.radius));
-      hi = hi.cwiseMax(b.centre + Vec3::Constant(b.radius));
-    }
-    const double gap = 1e-4 * st.nominalDiameter;
-    // The centre of mass over a point uniform on the core surface, kept inside the vertical
-    // walls, lowered from above: lowest ball just above the core surface, lifted until clear of
-    // the walls, then onto the stones already placed (the surface is a height field, so lifting
-    // keeps it clear).
-    const auto candidate = [&]() {
-      const double pick = rng.uniform() * acc;
-      const std::size_t ti = std::min<std::size_t>(
-          static_cast<std::size_t>(std::upper_bound(cum.begin(), cum.end(), pick) - cum.begin()),
-          tris.size() - 1);
-      double r1 = rng.uniform(), r2 = rng.uniform();
-      if (r1 + r2 > 1.0) {
-        r1 = 1.0 - r1;
-        r2 = 1.0 - r2;
-      }
-      const auto& t = tris[ti];
-      Vec3 p = t[0] + r1 * (t[1] - t[0]) + r2 * (t[2] - t[0]);
-      if (s.endWalls) p.x() = std::clamp(p.x(), gap - lo.x(), s.length - gap - hi.x());
-      p.y() = std::clamp(p.y(), gap - lo.y(), s.width - gap - hi.y());
-      double z = -1e300;
-      for (const auto& b : rel) {
-        const Vec3 c = p + b.centre;
-        z = std::max(z, g.coreHeight(c.x(), c.y()) + b.radius - b.centre.z());
-      }
-      z += gap;
-      for (int it = 0; it < 50; ++it) {
-        double worst = 1e300;
-        for (const auto& b : rel)
-          worst = std::min(worst,
-                           clearance({Vec3(p.x(), p.y(), z) + b.centre, b.radius}, walls, planes));
-        if (worst >= gap * 0.5) break;
-        z += gap - worst;
-      }
-      for (const auto& b : rel) {
-        const Vec3 c(p.x() + b.centre.x(), p.y() + b.centre.y(), 0.0);
-        placed.forNear(c, b.radius + maxBall, [&](const BallSpec& o) {
-          const double sum = b.radius + o.radius;
-          const double dh2 = (c.x() - o.centre.x()) * (c.x() - o.centre.x()) +
-                             (c.y() - o.centre.y()) * (c.y() - o.centre.y());
-          if (dh2 >= sum * sum) return;
-          z = std::max(z, o.centre.z() + std::sqrt(sum * sum - dh2) - b.centre.z() + gap);
-        });
-      }
-      return Vec3(p.x(), p.y(), z);
-    };
-    // Of placementCandidates spots, the one where the stone comes to lie lowest above the core
-    // (its centre nearest to the core surface: a builder filling the lowest gap first); 1: the
-    // first spot (rained at random).
-    const auto aboveCore = [&](const Vec3& c) {
-      double d = 1e300;
-      for (const auto& f : coreFaces) d = std::min(d, (c - f.closestPoint(c)).norm());
-      return d;
-    };
-    Vec3 best = candidate();
-    double bestHeight = s.placementCandidates > 1 ? aboveCore(best) : 0.0;
-    for (int k = 1; k < s.placementCandidates; ++k) {
-      const Vec3 c = candidate();
-      const double h = aboveCore(c);
-      if (h < bestHeight) {
-        best = c;
-        bestHeight = h;
-      }
-    }
+    const Vec3 best = placer.place(rel, st.nominalDiameter, rng);
     st.position = best;
-    for (const auto& b : rel) placed.add({st.position + b.centre, b.radius});
+    for (const auto& b : rel) placer.add({st.position + b.centre, b.radius});
     plan.stones.push_back(st);
   }
   return plan;
@@ -638,7 +672,14 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
       // applied to its definition frame), at rest, and settle again with the final parameters
       // in a new trial (the contact history is not carried over), until no stone is outside the
       // layer or kMaxRounds trials; `scene` then takes the last trial's state, bit for bit.
-      constexpr int kMaxRounds = 4;
+      // With replaceLooseStones the rounds before the last two put the loose stones back into
+      // the layer (LayerPlacer on the settled stones: each goes, as it lies, to the spot of
+      // placementCandidates nearest the core, the layer's lowest gaps first) instead of
+      // removing them; the last two rounds remove as without it.
+      const int kMaxRounds = s.replaceLooseStones ? 6 : 4;
+      const double maxBall =
+          largestBall(plan.templates, StoneMassDistribution(s.grading, s.density));
+      RevetmentRandom replaceRng(s.seed ^ 0x5265706c61636521ULL);
       std::vector<Pose> poses = plannedPoses(plan, all);
       long trialSteps = 0;
       double trialTime = prevTime;
@@ -674,6 +715,50 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
                            (r * poses[k].orientation).normalized()});
         }
         if (out.empty()) break;
+        if (s.replaceLooseStones && round + 2 < kMaxRounds) {
+          // Each loose stone picked up and laid into the settled layer's lowest gap.
+          std::vector<std::vector<std::size_t>> ballsOf(tb.position.size());
+          const BallArrays& balls = trial->balls();
+          for (std::size_t j = 0; j < balls.size(); ++j) ballsOf[balls.body[j]].push_back(j);
+          LayerPlacer placer(s, geom, maxBall);
+          std::vector<bool> loose(kept.size(), false);
+          for (std::size_t k = 0; k < kept.size(); ++k) {
+            const std::size_t b = trialRep.bodies[k];
+            loose[k] = std::binary_search(out.begin(), out.end(), kept[k]);
+            if (!loose[k])
+              for (std::size_t j : ballsOf[b]) placer.add({balls.position[j], balls.radius[j]});
+          }
+          std::vector<Pose> all_poses;
+          std::size_t m = 0;  // index into `moved` (the staying stones, in kept order)
+          double outMass = 0.0;
+          std::ostringstream ids;
+          std::size_t listed = 0;
+          for (std::size_t k = 0; k < kept.size(); ++k) {
+            if (!loose[k]) {
+              all_poses.push_back(moved[m++]);
+              continue;
+            }
+            const std::size_t b = trialRep.bodies[k], i = kept[k];
+            std::vector<BallSpec> rel;
+            for (std::size_t j : ballsOf[b])
+              rel.push_back({balls.position[j] - tb.position[b], balls.radius[j]});
+            const Vec3 c = placer.place(rel, plan.stones[i].nominalDiameter, replaceRng);
+            for (const auto& r : rel) placer.add({c + r.centre, r.radius});
+            const Quat q = (tb.orientation[b] * q0[b].conjugate()).normalized();
+            all_poses.push_back(
+                {c + q * (poses[k].position - x0[b]), (q * poses[k].orientation).normalized()});
+            ids << (listed++ ? ", " : "") << i;
+            outMass += shapes[i].mass();
+          }
+          log.info(std::string(fmt() << "revetment: " << out.size() << " of " << kept.size()
+                                     << " stone(s) (" << outMass
+                                     << " kg) came to rest on the flume floor outside the layer "
+                                        "and are put back into the layer's lowest gaps "
+                                        "(revetment.replace_loose_stones; planned stones "
+                                     << ids.str() << "); all settle again"));
+          poses = std::move(all_poses);
+          continue;
+        }
         if (round + 1 == kMaxRounds) {
           log.warning(std::string(
               fmt() << "revetment: " << out.size()

@@ -41,6 +41,10 @@ void declareRevetmentConfig(config::Schema& s) {
   s.boolean("remove_loose_stones", d.removeLooseStones,
             "remove the stones that come to rest on the flume floor outside the layer (beyond its "
             "foot or the reach) during the build (docs/revetment.md)");
+  s.boolean("replace_loose_stones", d.replaceLooseStones,
+            "with remove_loose_stones: put the loose stones back into the settled layer's lowest "
+            "gaps (at the spot of placement_candidates nearest the core) for up to four settling "
+            "rounds before removing those still outside, so the layer keeps its stones");
   s.number("layer_thickness", d.layerThickness, 0.01, 5.0, "m",
            "armour layer thickness normal to the slope (2 Dn50 = 0.218 m)");
   s.number("density", d.density, 1500.0, 3500.0, "kg/m3", "stone density (flume: 2300–2650)");
@@ -102,6 +106,13 @@ RevetmentSettings readRevetmentSettings(const config::Config& c) {
   s.toeWallPosition = c.string(p + "toe_wall_position") == "end_face" ? ToeWallPosition::EndFace
                                                                       : ToeWallPosition::Foot;
   s.removeLooseStones = c.boolean(p + "remove_loose_stones");
+  s.replaceLooseStones = c.boolean(p + "replace_loose_stones");
+  if (s.replaceLooseStones && !s.removeLooseStones)
+    throw configError(c.where(p + "replace_loose_stones") + ": " + p +
+                      "replace_loose_stones = true needs " + p +
+                      "remove_loose_stones = true (the stones put back are those the build would "
+                      "remove), got false; expected replace_loose_stones: false or "
+                      "remove_loose_stones: true");
   s.layerThickness = c.number(p + "layer_thickness");
   s.density = c.number(p + "density");
   s.grading.meanMass = c.number(p + "grading.mean_mass");

@@ -77,6 +77,11 @@ struct RevetmentSettings {
   // Remove the stones that come to rest on the flume floor outside the layer (Revetment.hpp,
   // outsideLayer): a builder in the flume would not leave them there.
   bool removeLooseStones = true;
+  // With removeLooseStones: put the loose stones back into the settled layer's lowest gaps
+  // (placed as at the start, each at the spot of placementCandidates nearest the core) for up to
+  // four settling rounds before removing those still outside, so that the layer keeps its stones:
+  // a builder picks up what rolled off and lays it where the layer is thin.
+  bool replaceLooseStones = false;
   // Settled state cache: when the file exists and matches the planned stones, the settling is
   // skipped and the scene restored from it (bit for bit the state a build leaves); otherwise the
   // build settles and writes it (temporary file, then rename). Empty: no cache.
