@@ -671,12 +671,12 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
       // The kept stones are placed where the trial had them (the rigid motion of each stone
       // applied to its definition frame), at rest, and settle again with the final parameters
       // in a new trial (the contact history is not carried over), until no stone is outside the
-      // layer or kMaxRounds trials; `scene` then takes the last trial's state, bit for bit.
+      // layer or maxRounds trials; `scene` then takes the last trial's state, bit for bit.
       // With replaceLooseStones the rounds before the last two put the loose stones back into
       // the layer (LayerPlacer on the settled stones: each goes, as it lies, to the spot of
       // placementCandidates nearest the core, the layer's lowest gaps first) instead of
       // removing them; the last two rounds remove as without it.
-      const int kMaxRounds = s.replaceLooseStones ? 6 : 4;
+      const int maxRounds = s.replaceLooseStones ? 6 : 4;
       const double maxBall =
           largestBall(plan.templates, StoneMassDistribution(s.grading, s.density));
       RevetmentRandom replaceRng(s.seed ^ 0x5265706c61636521ULL);
@@ -685,7 +685,7 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
       double trialTime = prevTime;
       std::unique_ptr<Scene> trial;
       RevetmentReport trialRep;
-      for (int round = 0; round < kMaxRounds; ++round) {
+      for (int round = 0; round < maxRounds; ++round) {
         trial = std::make_unique<Scene>();
         trial->setGravity(scene.gravity());
         trial->setSkin(scene.skin());
@@ -715,7 +715,7 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
                            (r * poses[k].orientation).normalized()});
         }
         if (out.empty()) break;
-        if (s.replaceLooseStones && round + 2 < kMaxRounds) {
+        if (s.replaceLooseStones && round + 2 < maxRounds) {
           // Each loose stone picked up and laid into the settled layer's lowest gap.
           std::vector<std::vector<std::size_t>> ballsOf(tb.position.size());
           const BallArrays& balls = trial->balls();
@@ -728,14 +728,14 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
             if (!loose[k])
               for (std::size_t j : ballsOf[b]) placer.add({balls.position[j], balls.radius[j]});
           }
-          std::vector<Pose> all_poses;
+          std::vector<Pose> nextPoses;
           std::size_t m = 0;  // index into `moved` (the staying stones, in kept order)
           double outMass = 0.0;
           std::ostringstream ids;
           std::size_t listed = 0;
           for (std::size_t k = 0; k < kept.size(); ++k) {
             if (!loose[k]) {
-              all_poses.push_back(moved[m++]);
+              nextPoses.push_back(moved[m++]);
               continue;
             }
             const std::size_t b = trialRep.bodies[k], i = kept[k];
@@ -745,7 +745,7 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
             const Vec3 c = placer.place(rel, plan.stones[i].nominalDiameter, replaceRng);
             for (const auto& r : rel) placer.add({c + r.centre, r.radius});
             const Quat q = (tb.orientation[b] * q0[b].conjugate()).normalized();
-            all_poses.push_back(
+            nextPoses.push_back(
                 {c + q * (poses[k].position - x0[b]), (q * poses[k].orientation).normalized()});
             ids << (listed++ ? ", " : "") << i;
             outMass += shapes[i].mass();
@@ -756,13 +756,13 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
                                         "and are put back into the layer's lowest gaps "
                                         "(revetment.replace_loose_stones; planned stones "
                                      << ids.str() << "); all settle again"));
-          poses = std::move(all_poses);
+          poses = std::move(nextPoses);
           continue;
         }
-        if (round + 1 == kMaxRounds) {
+        if (round + 1 == maxRounds) {
           log.warning(std::string(
               fmt() << "revetment: " << out.size()
-                    << " stones still came to rest outside the layer after " << kMaxRounds
+                    << " stones still came to rest outside the layer after " << maxRounds
                     << " settling rounds (revetment.remove_loose_stones); they are kept"));
           break;
         }
