@@ -10,6 +10,8 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
@@ -96,8 +98,33 @@ std::size_t datasetRows(hid_t loc, const char* path) {
 
 TEST(CrashSafety, KillNineOfAnyProcessAtTwentyRandomMomentsLeavesReadableOutput) {
   const std::string dir = tempDir("crash");
+  const auto command = [&](const std::string& runDir) {
+    return std::vector<std::string>{bin("armorflow"),
+                                    "run",
+                                    src("tests/integration/configs/tiny.yaml"),
+                                    "--out",
+                                    runDir,
+                                    "--set",
+                                    "flow.steps=[{velocity: 0.3, duration: 0.1}]",
+                                    "--set",
+                                    "output.interval=0.01",
+                                    "--set",
+                                    "checkpoint.interval=0.04"};
+  };
+  // The kill moments are drawn within the length of an uninterrupted run, timed here on this
+  // machine (≈ 1.5 s on a loaded one, under 1 s on an idle one): so that the kills fall into the
+  // runs, not after them, however fast the machine is.
+  const auto t0 = std::chrono::steady_clock::now();
+  {
+    Proc ref = spawn(command(dir + "/reference"), dir + "/reference.out", dir + "/reference.err");
+    ASSERT_EQ(waitExit(ref, 60s).value_or(-1), 0) << readFile(dir + "/reference.err");
+  }
+  const double length =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("an uninterrupted run takes %.2f s: kills between %.2f and %.2f s\n", length,
+              0.15 * length, 0.9 * length);
   std::mt19937 rng(20240607);
-  std::uniform_real_distribution<double> when(0.3, 1.3);  // s after the start (a run takes ~1.5 s)
+  std::uniform_real_distribution<double> when(0.15 * length, 0.9 * length);  // s after the start
   const char* victims[] = {"coupler", "dem_service", "cfd_service"};
   std::vector<std::string> runs;
   std::vector<int> codes;
@@ -105,10 +132,8 @@ TEST(CrashSafety, KillNineOfAnyProcessAtTwentyRandomMomentsLeavesReadableOutput)
     const std::string runDir = dir + "/run" + std::to_string(i);
     const std::string victim = victims[rng() % 3];
     const double delay = when(rng);
-    Proc p = spawn({bin("armorflow"), "run", src("tests/integration/configs/tiny.yaml"), "--out", runDir,
-                    "--set", "flow.steps=[{velocity: 0.3, duration: 0.1}]", "--set", "output.interval=0.01",
-                    "--set", "checkpoint.interval=0.04"},
-                   dir + "/out" + std::to_string(i) + ".txt", dir + "/err" + std::to_string(i) + ".txt");
+    Proc p = spawn(command(runDir), dir + "/out" + std::to_string(i) + ".txt",
+                   dir + "/err" + std::to_string(i) + ".txt");
     std::this_thread::sleep_for(std::chrono::duration<double>(delay));
     const pid_t target = victim == "coupler" ? p.pid : childPid(readFile(p.err), victim);
     if (target > 0) ::kill(target, SIGKILL);
@@ -120,9 +145,11 @@ TEST(CrashSafety, KillNineOfAnyProcessAtTwentyRandomMomentsLeavesReadableOutput)
     codes.push_back(code.value_or(-1));
     // 137: the coupler was killed; 4: it reported the killed child; 0: the run ended first.
     EXPECT_TRUE(codes.back() == 137 || codes.back() == 4 || codes.back() == 0)
-        << "run " << i << " (" << victim << " at " << delay << " s): exit " << codes.back() << "\n" << readFile(p.err);
+        << "run " << i << " (" << victim << " at " << delay << " s): exit " << codes.back() << "\n"
+        << readFile(p.err);
     if (victim != "coupler" && codes.back() == 4) {
-      EXPECT_NE(readFile(p.err).find(victim + " (pid " + std::to_string(target) + ") was killed by signal 9"),
+      EXPECT_NE(readFile(p.err).find(victim + " (pid " + std::to_string(target) +
+                                     ") was killed by signal 9"),
                 std::string::npos)
           << readFile(p.err);
     }
@@ -152,22 +179,28 @@ TEST(CrashSafety, KillNineOfAnyProcessAtTwentyRandomMomentsLeavesReadableOutput)
   int resumed = 0;
   for (int want : {137, 4}) {
     for (int i = 19; i >= 0; --i) {
-      if (codes[static_cast<std::size_t>(i)] != want || !fs::exists(runs[static_cast<std::size_t>(i)] + "/checkpoints/manifest.yaml"))
+      if (codes[static_cast<std::size_t>(i)] != want ||
+          !fs::exists(runs[static_cast<std::size_t>(i)] + "/checkpoints/manifest.yaml"))
         continue;
-      const auto r = run({bin("armorflow"), "resume", runs[static_cast<std::size_t>(i)]}, dir, 120s);
+      const auto r =
+          run({bin("armorflow"), "resume", runs[static_cast<std::size_t>(i)]}, dir, 120s);
       EXPECT_EQ(r.code, 0) << r.err;
       // It ends at the end of the schedule: the last row is the final snapshot (end of the flow
       // step), and the series stay increasing across the resume.
       EXPECT_EQ(h5py(runs[static_cast<std::size_t>(i)] + "/results.h5",
                      "bool(np.all(np.diff(f['series/time'][:]) > 0)) and f['series/time'][-1] == "
-                     "f['snapshots'][sorted(f['snapshots'])[-1]].attrs['time'][0] and f['series/stage'][-1] == 4"),
+                     "f['snapshots'][sorted(f['snapshots'])[-1]].attrs['time'][0] and "
+                     "f['series/stage'][-1] == 4"),
                 "True");
-      EXPECT_EQ(std::regex_search(readFile(runs[static_cast<std::size_t>(i)] + "/status.txt"), std::regex("exit_code: 0\n")), true);
+      EXPECT_EQ(std::regex_search(readFile(runs[static_cast<std::size_t>(i)] + "/status.txt"),
+                                  std::regex("exit_code: 0\n")),
+                true);
       ++resumed;
       break;
     }
   }
-  EXPECT_EQ(resumed, 2) << "the seeded kills should give a killed coupler and a killed service after a checkpoint";
+  EXPECT_EQ(resumed, 2)
+      << "the seeded kills should give a killed coupler and a killed service after a checkpoint";
 }
 
 TEST(CrashSafety, RunOutputKilledInsideItsWritesAlwaysLeavesACompleteFile) {
@@ -186,9 +219,11 @@ TEST(CrashSafety, RunOutputKilledInsideItsWritesAlwaysLeavesACompleteFile) {
       try {
         auto out = std::make_unique<armorflow::coupling::RunOutput>(dir, g, onDisk);
         const std::uint64_t n = g.cellCount();
-        armorflow::NamedArray vel{"velocity", "m/s", "cell", {n, 3}, std::vector<double>(3 * n, 0.5), {}};
+        armorflow::NamedArray vel{
+            "velocity", "m/s", "cell", {n, 3}, std::vector<double>(3 * n, 0.5), {}};
         armorflow::NamedArray p{"pressure", "Pa", "cell", {n}, std::vector<double>(n, 1.0), {}};
-        armorflow::NamedArray pos{"position", "m", "particle", {100, 3}, std::vector<double>(300, 0.1), {}};
+        armorflow::NamedArray pos{
+            "position", "m", "particle", {100, 3}, std::vector<double>(300, 0.1), {}};
         for (std::uint64_t s = onDisk.seriesRows;; s += kRowsPerSnapshot) {
           for (int i = 1; i <= kRowsPerSnapshot; ++i) {
             armorflow::coupling::StepRecord r;
@@ -196,7 +231,8 @@ TEST(CrashSafety, RunOutputKilledInsideItsWritesAlwaysLeavesACompleteFile) {
             r.time = 1e-3 * static_cast<double>(r.step);
             out->addStep(r);
           }
-          out->writeSnapshot(1e-3 * static_cast<double>(s + kRowsPerSnapshot), s + kRowsPerSnapshot, 3, {pos}, {vel, p});
+          out->writeSnapshot(1e-3 * static_cast<double>(s + kRowsPerSnapshot), s + kRowsPerSnapshot,
+                             3, {pos}, {vel, p});
         }
       } catch (...) {
       }
@@ -206,10 +242,12 @@ TEST(CrashSafety, RunOutputKilledInsideItsWritesAlwaysLeavesACompleteFile) {
     ::kill(pid, SIGKILL);
     int st = 0;
     ::waitpid(pid, &st, 0);
-    ASSERT_TRUE(WIFSIGNALED(st)) << "the writer ended by itself (status " << st << ") at kill " << kill;
+    ASSERT_TRUE(WIFSIGNALED(st)) << "the writer ended by itself (status " << st << ") at kill "
+                                 << kill;
     bool part = false;
     for (const auto& d : {fs::path(dir), fs::path(dir) / "snapshots"})
-      for (const auto& e : fs::directory_iterator(d)) part = part || e.path().extension() == ".part";
+      for (const auto& e : fs::directory_iterator(d))
+        part = part || e.path().extension() == ".part";
     midWrite += part;
     // What is on disk: a complete file whose every snapshot reads, 50 series rows per snapshot.
     hid_t f = H5Fopen((dir + "/results.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
@@ -223,11 +261,13 @@ TEST(CrashSafety, RunOutputKilledInsideItsWritesAlwaysLeavesACompleteFile) {
       std::snprintf(name, sizeof name, "%06zu/cfd/velocity", i);
       ASSERT_EQ(datasetRows(snaps, name), 10u) << name << " after kill " << kill;
     }
-    const std::size_t rows = H5Lexists(f, "series/time", H5P_DEFAULT) > 0 ? datasetRows(f, "series/time") : 0;
+    const std::size_t rows =
+        H5Lexists(f, "series/time", H5P_DEFAULT) > 0 ? datasetRows(f, "series/time") : 0;
     H5Gclose(snaps);
     H5Fclose(f);
     ASSERT_EQ(rows, kRowsPerSnapshot * n) << "after kill " << kill;
-    ASSERT_GE(n, static_cast<std::size_t>(onDisk.snapshots)) << "a completed snapshot was lost at kill " << kill;
+    ASSERT_GE(n, static_cast<std::size_t>(onDisk.snapshots))
+        << "a completed snapshot was lost at kill " << kill;
     onDisk = {rows, 0, n};
     snapshotsSeen = static_cast<int>(n);
   }
