@@ -328,10 +328,10 @@ def exposed_core(hmap, x0, y0, dx, geo):
     return max(area - covered, 0.0), area
 
 
-def loose_stones(run_dir, first_scan, dn50):
+def loose_stones(geometry, first_scan, dn50):
     """Ids of stones that the revetment build left outside the armour layer (on the flume floor
-    beyond the layer's foot or beyond the reach), from the run's config.yaml (dem.revetment) and
-    the built layer (the first scan). A builder in the flume would not leave them there; they
+    beyond the layer's foot or beyond the reach), from the layer geometry of the run's config.yaml
+    (`geometry`: what layer_geometry returns) and the built layer (the first scan). A builder in the flume would not leave them there; they
     roll with the first flow and would count as displaced revetment stones.
 
     Outside: the centre lies less than a Dn50 above the floor and beyond x in [0, L], or farther
@@ -341,7 +341,7 @@ def loose_stones(run_dir, first_scan, dn50):
     toe_wall_position: end_face and a toe wall, the wall at y = r(x) toe_y + t sin(alpha)
     (RevetmentGeometry::footY).
     Returns (ids, description) or (None, reason) when the run is not a revetment scenario."""
-    geo, reason = layer_geometry(run_dir)
+    geo, reason = geometry
     if geo is None:
         return None, reason
     L, slope, toe, t, end_face = geo["L"], geo["slope"], geo["toe"], geo["t"], geo["end_face"]
@@ -580,8 +580,9 @@ def main(argv=None):
         return 1
 
     maps = [height_map(s["ball_position"], s["ball_radius"], x0, y0, dx, nx, ny) for s in scans]
-    loose, loose_desc = loose_stones(args.run_dir, scans[0], float(np.median(scans[0]["diameter"])))
-    geo, _ = layer_geometry(args.run_dir)
+    geometry = layer_geometry(args.run_dir)
+    loose, loose_desc = loose_stones(geometry, scans[0], float(np.median(scans[0]["diameter"])))
+    geo = geometry[0]
     exposed = None if geo is None else [exposed_core(m, x0, y0, dx, geo) for m in maps]
     steps = []
     for k in range(1, len(scans)):
