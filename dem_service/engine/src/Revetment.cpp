@@ -490,6 +490,18 @@ void takeRemoved(const std::vector<std::size_t>& all, const std::vector<std::siz
   for (std::size_t i : rep.removedStones) rep.removedMass += shapes[i].mass();
 }
 
+// "i, j, ..." of the planned stones `which` and their total mass (kg), for the build's log.
+std::pair<std::string, double> listStones(const std::vector<std::size_t>& which,
+                                          const std::vector<RigidShape>& shapes) {
+  std::ostringstream ids;
+  double mass = 0.0;
+  for (std::size_t k = 0; k < which.size(); ++k) {
+    ids << (k ? ", " : "") << which[k];
+    mass += shapes[which[k]].mass();
+  }
+  return {ids.str(), mass};
+}
+
 std::vector<Pose> plannedPoses(const RevetmentPlan& plan, const std::vector<std::size_t>& which) {
   std::vector<Pose> out;
   for (std::size_t i : which) out.push_back({plan.stones[i].position, plan.stones[i].orientation});
@@ -703,10 +715,12 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
         const BodyArrays& tb = trial->bodies();
         std::vector<std::size_t> stay, out;
         std::vector<Pose> moved;
+        std::vector<bool> loose(kept.size(), false);
         for (std::size_t k = 0; k < kept.size(); ++k) {
           const std::size_t b = trialRep.bodies[k], i = kept[k];
           if (outsideLayer(s, geom, tb.position[b], trialRep.meanNominalDiameter)) {
             out.push_back(i);
+            loose[k] = true;
             continue;
           }
           const Quat r = (tb.orientation[b] * q0[b].conjugate()).normalized();
@@ -721,18 +735,12 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
           const BallArrays& balls = trial->balls();
           for (std::size_t j = 0; j < balls.size(); ++j) ballsOf[balls.body[j]].push_back(j);
           LayerPlacer placer(s, geom, maxBall);
-          std::vector<bool> loose(kept.size(), false);
-          for (std::size_t k = 0; k < kept.size(); ++k) {
-            const std::size_t b = trialRep.bodies[k];
-            loose[k] = std::binary_search(out.begin(), out.end(), kept[k]);
+          for (std::size_t k = 0; k < kept.size(); ++k)
             if (!loose[k])
-              for (std::size_t j : ballsOf[b]) placer.add({balls.position[j], balls.radius[j]});
-          }
+              for (std::size_t j : ballsOf[trialRep.bodies[k]])
+                placer.add({balls.position[j], balls.radius[j]});
           std::vector<Pose> nextPoses;
           std::size_t m = 0;  // index into `moved` (the staying stones, in kept order)
-          double outMass = 0.0;
-          std::ostringstream ids;
-          std::size_t listed = 0;
           for (std::size_t k = 0; k < kept.size(); ++k) {
             if (!loose[k]) {
               nextPoses.push_back(moved[m++]);
@@ -747,15 +755,14 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
             const Quat q = (tb.orientation[b] * q0[b].conjugate()).normalized();
             nextPoses.push_back(
                 {c + q * (poses[k].position - x0[b]), (q * poses[k].orientation).normalized()});
-            ids << (listed++ ? ", " : "") << i;
-            outMass += shapes[i].mass();
           }
+          const auto [ids, outMass] = listStones(out, shapes);
           log.info(std::string(fmt() << "revetment: " << out.size() << " of " << kept.size()
                                      << " stone(s) (" << outMass
                                      << " kg) came to rest on the flume floor outside the layer "
                                         "and are put back into the layer's lowest gaps "
                                         "(revetment.replace_loose_stones; planned stones "
-                                     << ids.str() << "); all settle again"));
+                                     << ids << "); all settle again"));
           poses = std::move(nextPoses);
           continue;
         }
@@ -766,19 +773,13 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
                     << " settling rounds (revetment.remove_loose_stones); they are kept"));
           break;
         }
-        double outMass = 0.0;
-        std::ostringstream ids;
-        for (std::size_t k = 0; k < out.size(); ++k) {
-          ids << (k ? ", " : "") << out[k];
-          outMass += shapes[out[k]].mass();
-        }
-        log.info(std::string(fmt()
-                             << "revetment: " << out.size() << " of " << kept.size()
-                             << " stone(s) (" << outMass
-                             << " kg) came to rest on the flume floor outside the layer "
-                                "and are removed (revetment.remove_loose_stones; planned "
-                                "stones "
-                             << ids.str() << "); the other " << stay.size() << " settle again"));
+        const auto [ids, outMass] = listStones(out, shapes);
+        log.info(std::string(fmt() << "revetment: " << out.size() << " of " << kept.size()
+                                   << " stone(s) (" << outMass
+                                   << " kg) came to rest on the flume floor outside the layer "
+                                      "and are removed (revetment.remove_loose_stones; planned "
+                                      "stones "
+                                   << ids << "); the other " << stay.size() << " settle again"));
         kept = std::move(stay);
         poses = std::move(moved);
       }
