@@ -8,6 +8,6 @@ armorflow_add_test(NAME test_fluid_force_laws SOURCES test_force_laws.cpp
 armorflow_add_test(NAME test_fluid_force_model SOURCES test_force_model.cpp
                    LIBS armorflow::fluid_forces LABELS unit)
 armorflow_add_test(NAME test_fluid_momentum_exchange SOURCES test_momentum_exchange.cpp
-                   LIBS armorflow::fluid_forces LABELS unit)
+                   LIBS armorflow::fluid_forces armorflow::cfd LABELS unit)
 armorflow_add_test(NAME test_fluid_force_config SOURCES test_force_config.cpp
                    LIBS armorflow::fluid_forces LABELS unit)

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <random>
 
+#include "armorflow/cfd/FlowSolver.hpp"
 #include "armorflow/common/Error.hpp"
 #include "armorflow/fluid/DragLaws.hpp"
 #include "armorflow/fluid/MomentumExchange.hpp"
@@ -53,7 +54,7 @@ TEST(MomentumExchange, TotalIsEqualAndOppositeToRoundOff) {
   }
   for (auto method : {InterpolationMethod::Centre, InterpolationMethod::Trilinear}) {
     MomentumSourceStats stats;
-    const auto source = momentumSourceOnGrid(g, particles, forces, method, &stats);
+    const auto source = momentumSourceOnGrid(g, particles, forces, method, {}, &stats);
     ASSERT_EQ(source.size(), g.cellCount());
     Vec3 sum = Vec3::Zero(), particleSum = Vec3::Zero();
     double scale = 0;
@@ -156,10 +157,9 @@ TEST(MomentumExchange, SauterDiameterPerCell) {
     p.volume = M_PI / 6.0 * d * d * d;
     return p;
   };
-  const std::vector<ParticleState> ps{sphere(0.1, Vec3(0.5, 0.5, 0.5)),
-                                      sphere(0.2, Vec3(0.6, 0.4, 0.5)),
-                                      sphere(0.05, Vec3(1.5, 0.5, 0.5)),
-                                      sphere(0.3, Vec3(7.0, 0.5, 0.5))};  // outside: ignored
+  const std::vector<ParticleState> ps{
+      sphere(0.1, Vec3(0.5, 0.5, 0.5)), sphere(0.2, Vec3(0.6, 0.4, 0.5)),
+      sphere(0.05, Vec3(1.5, 0.5, 0.5)), sphere(0.3, Vec3(7.0, 0.5, 0.5))};  // outside: ignored
   const auto d = sauterDiameterOnGrid(g, ps);
   ASSERT_EQ(d.size(), 3u);
   EXPECT_NEAR(d[0], 0.18, 1e-14);
@@ -203,4 +203,141 @@ TEST(MomentumExchange, DragCoefficientFollowsTheDragStencil) {
     }
     EXPECT_NEAR(sum, inGrid, 1e-12 * inGrid) << toString(method);
   }
+}
+
+// Blocked cells (a rigid obstacle's solid cells) take no share: a particle's trilinear weights
+// are renormalised over its open cells. 0.05 of a 0.25 cell towards i = 2 and 0.1 of a 0.4 cell
+// towards j = 2 (weights 0.8 x 0.75 = 0.6, 0.2 x 0.75 = 0.15, 0.8 x 0.25 = 0.2, 0.2 x 0.25 = 0.05
+// in the plane k = 2): with (2, 1, 2) and (2, 2, 2) blocked the open shares 0.6 and 0.2 become 0.75
+// and 0.25 (1e-15), the total stays -F, and the drag coefficient follows the same weights.
+TEST(MomentumExchange, BlockedCellsTakeNoShareAndTheTotalIsKept) {
+  const GridSpec g = grid435();
+  ParticleState p;
+  p.id = 3;
+  p.position = g.cellCentre(1, 1, 2) + Vec3(0.05, 0.1, 0.0);
+  ParticleForce f;
+  f.id = 3;
+  f.drag = Vec3(1.0, 0.0, -0.5);
+  f.dragCoefficient = 2.0;
+  BlockedCells blocked(g.cellCount(), 0);
+  blocked[g.index(2, 1, 2)] = blocked[g.index(2, 2, 2)] = 1;
+  MomentumSourceStats stats;
+  const auto s = momentumSourceOnGrid(g, {p}, {f}, InterpolationMethod::Trilinear, blocked, &stats);
+  EXPECT_EQ(stats.shifted, 1u);
+  EXPECT_EQ(stats.allBlocked, 0u);
+  EXPECT_NEAR(s[g.index(1, 1, 2)].x(), -0.75, 1e-15);
+  EXPECT_NEAR(s[g.index(1, 2, 2)].x(), -0.25, 1e-15);
+  EXPECT_EQ(s[g.index(2, 1, 2)], Vec3::Zero());
+  EXPECT_EQ(s[g.index(2, 2, 2)], Vec3::Zero());
+  Vec3 sum = Vec3::Zero();
+  for (const auto& x : s) sum += x;
+  EXPECT_LT((sum + f.drag).norm(), 1e-15);
+  const auto beta = dragCoefficientOnGrid(g, {p}, {f}, InterpolationMethod::Trilinear, blocked);
+  EXPECT_NEAR(beta[g.index(1, 1, 2)], 1.5, 1e-15);
+  EXPECT_NEAR(beta[g.index(1, 2, 2)], 0.5, 1e-15);
+  EXPECT_EQ(beta[g.index(2, 1, 2)], 0.0);
+  // Without the flags the blocked cells would have taken 0.15 and 0.05 of it.
+  const auto open = momentumSourceOnGrid(g, {p}, {f}, InterpolationMethod::Trilinear);
+  EXPECT_NEAR(open[g.index(2, 1, 2)].x(), -0.15, 1e-15);
+  EXPECT_NEAR(open[g.index(2, 2, 2)].x(), -0.05, 1e-15);
+}
+
+// Random particles over a grid whose lower third is blocked: the source in blocked cells is zero,
+// the total is -sum exchangedForce over the particles with at least one open stencil cell
+// (1e-13 of sum |F|), and the particles with every stencil cell blocked are counted.
+TEST(MomentumExchange, BlockedCellsKeepMomentumOfEveryParticleWithAnOpenCell) {
+  const GridSpec g = grid435();
+  BlockedCells blocked(g.cellCount(), 0);
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < g.counts[1]; ++j)
+      for (int i = 0; i < g.counts[0]; ++i) blocked[g.index(i, j, k)] = 1;
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> ux(-1.0, 0.0), uy(0.5, 1.7), uz(0.0, 1.5);
+  std::vector<ParticleState> ps;
+  std::vector<ParticleForce> fs;
+  for (std::uint64_t i = 0; i < 300; ++i) {
+    ParticleState p;
+    p.id = i;
+    p.position = Vec3(ux(rng), uy(rng), uz(rng));
+    ParticleForce f;
+    f.id = i;
+    f.drag = randomVec(rng, 10);
+    f.turbulent = randomVec(rng, 1);
+    ps.push_back(p);
+    fs.push_back(f);
+  }
+  for (auto method : {InterpolationMethod::Centre, InterpolationMethod::Trilinear}) {
+    MomentumSourceStats stats;
+    const auto source = momentumSourceOnGrid(g, ps, fs, method, blocked, &stats);
+    Vec3 sum = Vec3::Zero(), ref = Vec3::Zero();
+    double scale = 0.0;
+    std::size_t allBlocked = 0, touched = 0;
+    for (std::size_t c = 0; c < source.size(); ++c) {
+      if (blocked[c]) {
+        EXPECT_EQ(source[c], Vec3::Zero()) << c;
+      }
+      sum += source[c];
+    }
+    for (std::size_t i = 0; i < ps.size(); ++i) {
+      const auto st = stencilAt(g, ps[i].position, method);
+      ASSERT_TRUE(st);
+      int open = 0, shut = 0;
+      for (int n = 0; n < st->size; ++n) {
+        const auto u = static_cast<std::size_t>(n);
+        if (st->weight[u] <= 0.0) continue;
+        (blocked[st->cell[u]] ? shut : open) += 1;
+      }
+      if (open == 0) {
+        ++allBlocked;
+        continue;
+      }
+      if (shut > 0) ++touched;
+      ref += exchangedForce(fs[i]);
+      scale += exchangedForce(fs[i]).norm();
+    }
+    EXPECT_GT(allBlocked, 0u) << toString(method);
+    EXPECT_EQ(stats.allBlocked, allBlocked) << toString(method);
+    EXPECT_EQ(stats.blockedNonZero, allBlocked) << toString(method);
+    EXPECT_EQ(stats.shifted, touched) << toString(method);
+    EXPECT_LT((sum + ref).norm(), 1e-13 * scale) << toString(method);
+  }
+  EXPECT_THROW(momentumSourceOnGrid(g, ps, fs, InterpolationMethod::Centre, BlockedCells(7, 0)),
+               Error);
+  EXPECT_THROW(dragCoefficientOnGrid(g, ps, fs, InterpolationMethod::Centre, BlockedCells(7, 0)),
+               Error);
+}
+
+// Stones lying on a rigid core: a box obstacle fills z < 0.2 m of a 0.1 m grid, 20 stones lie
+// with their centres at z = 0.22 m, so that 0.3 of each trilinear stencil falls in the obstacle's
+// solid cells (centres at z = 0.15 m). Deposited with the solver's solid mask, the solver drops
+// nothing and applies the whole reaction (1e-13 relative); deposited without it, it drops 0.3 of
+// it (the defect of every flume campaign before session 12: 4-6 N per coupling step lost).
+TEST(MomentumExchange, StonesOnARigidCoreReturnTheirWholeReactionToTheFluid) {
+  GridSpec g;
+  g.counts = {8, 4, 6};
+  g.spacing = Vec3(0.1, 0.1, 0.1);
+  cfd::CfdSettings s;
+  s.boxes.push_back({Vec3(-1.0, -1.0, -1.0), Vec3(2.0, 2.0, 0.2)});
+  cfd::FlowSolver solver(s, g);
+  std::vector<ParticleState> ps;
+  std::vector<ParticleForce> fs;
+  Vec3 total = Vec3::Zero();
+  for (std::uint64_t i = 0; i < 20; ++i) {
+    ParticleState p;
+    p.id = i;
+    p.position =
+        Vec3(0.12 + 0.028 * static_cast<double>(i), 0.13 + 0.007 * static_cast<double>(i), 0.22);
+    ParticleForce f;
+    f.id = i;
+    f.drag = Vec3(0.5 + 0.01 * static_cast<double>(i), 0.02, 0.1);
+    ps.push_back(p);
+    fs.push_back(f);
+    total += f.drag;
+  }
+  const auto method = InterpolationMethod::Trilinear;
+  solver.setParticleMomentumSource(momentumSourceOnGrid(g, ps, fs, method, solver.solidMask()));
+  EXPECT_LT(solver.droppedMomentumSource().norm(), 1e-13 * total.norm());
+  EXPECT_LT((solver.appliedMomentumSource() + total).norm(), 1e-13 * total.norm());
+  solver.setParticleMomentumSource(momentumSourceOnGrid(g, ps, fs, method));
+  EXPECT_LT((solver.droppedMomentumSource() + 0.3 * total).norm(), 1e-12 * total.norm());
 }

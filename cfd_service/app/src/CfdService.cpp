@@ -43,6 +43,7 @@ SetupReply CfdService::setup(const RunSetup& s) {
   solver_ = std::make_unique<cfd::FlowSolver>(settings, s.grid);
   solver_->setProbeHistoryEnabled(false);  // probes go to the coupler every step (soak: no growth)
   solver_->setTime(s.startTime);
+  blocked_ = solver_->solidMask();
 
   const auto forceDoc =
       config::Document::fromString(s.forceConfigYaml, "coupling.forces (from the coupler)");
@@ -106,9 +107,9 @@ ForceData CfdService::couple(const ParticleData& p, double dt) {
   forces_->compute(field, ps, solver_->time(), dt, out);
   const auto method = forces_->settings().interpolation;
   solver_->setParticleMomentumSource(
-      fluid::momentumSourceOnGrid(setup_.grid, ps, out, method),
+      fluid::momentumSourceOnGrid(setup_.grid, ps, out, method, blocked_),
       forces_->settings().semiImplicitDrag
-          ? fluid::dragCoefficientOnGrid(setup_.grid, ps, out, method)
+          ? fluid::dragCoefficientOnGrid(setup_.grid, ps, out, method, blocked_)
           : std::vector<double>{});
   solver_->setParticleDiameter(fluid::sauterDiameterOnGrid(setup_.grid, ps));
   ForceData f;

@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "armorflow/cfd/FlowSolver.hpp"
+#include "armorflow/fluid/MomentumExchange.hpp"
 #include "armorflow/fluid/ParticleForceModel.hpp"
 #include "armorflow/wire/ServiceLoop.hpp"
 
@@ -32,6 +33,9 @@ class CfdService : public wire::SolverHandler {
   wire::RunSetup setup_;
   std::unique_ptr<cfd::FlowSolver> solver_;
   std::unique_ptr<fluid::ParticleForceModel> forces_;
+  // The obstacles' solid cells (fixed at setup): the particles' reaction goes to the open cells of
+  // their stencils, not into a rigid core where the momentum equations cannot take it.
+  fluid::BlockedCells blocked_;
   double interval_ = 0;
   // The particles as the pre-flow holds them (velocities zero): their drag's reaction on the
   // fluid while the flow develops (ForceSettings::heldBedDrag).

@@ -5,13 +5,47 @@
 
 namespace armorflow::fluid {
 
+namespace {
+void checkBlocked(const char* who, const GridSpec& grid, const BlockedCells& blocked) {
+  if (!blocked.empty() && blocked.size() != grid.cellCount())
+    throw Error(ExitCode::Internal, fmt() << who << ": " << blocked.size()
+                                          << " blocked-cell flags for " << grid.cellCount()
+                                          << " cells");
+}
+
+enum class Open { All, Shifted, None };
+
+// The stencil's weights renormalised over its open (not blocked) cells; blocked cells keep weight
+// 0. None when every cell of the stencil is blocked.
+Open openCells(Stencil& s, const BlockedCells& blocked) {
+  if (blocked.empty()) return Open::All;
+  double open = 0.0;
+  bool any = false;
+  for (int n = 0; n < s.size; ++n) {
+    const auto u = static_cast<std::size_t>(n);
+    if (blocked[s.cell[u]]) {
+      any = any || s.weight[u] > 0.0;
+      s.weight[u] = 0.0;
+    } else {
+      open += s.weight[u];
+    }
+  }
+  if (!any) return Open::All;
+  if (!(open > 0.0)) return Open::None;
+  for (int n = 0; n < s.size; ++n) s.weight[static_cast<std::size_t>(n)] /= open;
+  return Open::Shifted;
+}
+}  // namespace
+
 std::vector<Vec3> momentumSourceOnGrid(const GridSpec& grid,
                                        const std::vector<ParticleState>& particles,
                                        const std::vector<ParticleForce>& forces,
-                                       InterpolationMethod method, MomentumSourceStats* stats) {
+                                       InterpolationMethod method, const BlockedCells& blocked,
+                                       MomentumSourceStats* stats) {
   if (particles.size() != forces.size())
     throw Error(ExitCode::Internal, fmt() << "momentumSourceOnGrid: " << particles.size()
                                           << " particles but " << forces.size() << " forces");
+  checkBlocked("momentumSourceOnGrid", grid, blocked);
   MomentumSourceStats local;
   std::vector<Vec3> source(grid.cellCount(), Vec3::Zero());
   for (std::size_t n = 0; n < particles.size(); ++n) {
@@ -20,12 +54,19 @@ std::vector<Vec3> momentumSourceOnGrid(const GridSpec& grid,
                                             << " has particle id " << particles[n].id
                                             << " but force id " << forces[n].id);
     const Vec3 reaction = -exchangedForce(forces[n]);
-    const auto stencil = stencilAt(grid, particles[n].position, method);
+    auto stencil = stencilAt(grid, particles[n].position, method);
     if (!stencil) {
       ++local.outsideGrid;
       if (reaction.squaredNorm() > 0.0) ++local.droppedNonZero;
       continue;
     }
+    const Open open = openCells(*stencil, blocked);
+    if (open == Open::None) {
+      ++local.allBlocked;
+      if (reaction.squaredNorm() > 0.0) ++local.blockedNonZero;
+      continue;
+    }
+    if (open == Open::Shifted) ++local.shifted;
     for (int s = 0; s < stencil->size; ++s) {
       const auto su = static_cast<std::size_t>(s);
       source[stencil->cell[su]] += stencil->weight[su] * reaction;
@@ -37,6 +78,13 @@ std::vector<Vec3> momentumSourceOnGrid(const GridSpec& grid,
                        << " particle(s) outside the grid carried a fluid force; not deposited")
                     .str());
   }
+  if (local.blockedNonZero > 0) {
+    static const Logger log("fluid.exchange");
+    log.warning((fmt() << local.blockedNonZero
+                       << " particle(s) with their whole stencil in blocked (solid) cells carried "
+                          "a fluid force; not deposited")
+                    .str());
+  }
   if (stats) *stats = local;
   return source;
 }
@@ -44,16 +92,17 @@ std::vector<Vec3> momentumSourceOnGrid(const GridSpec& grid,
 std::vector<double> dragCoefficientOnGrid(const GridSpec& grid,
                                           const std::vector<ParticleState>& particles,
                                           const std::vector<ParticleForce>& forces,
-                                          InterpolationMethod method) {
+                                          InterpolationMethod method, const BlockedCells& blocked) {
   if (particles.size() != forces.size())
     throw Error(ExitCode::Internal, fmt() << "dragCoefficientOnGrid: " << particles.size()
                                           << " particles but " << forces.size() << " forces");
+  checkBlocked("dragCoefficientOnGrid", grid, blocked);
   std::vector<double> beta(grid.cellCount(), 0.0);
   for (std::size_t n = 0; n < particles.size(); ++n) {
     const double b = forces[n].dragCoefficient;
     if (!(b > 0.0)) continue;
-    const auto stencil = stencilAt(grid, particles[n].position, method);
-    if (!stencil) continue;
+    auto stencil = stencilAt(grid, particles[n].position, method);
+    if (!stencil || openCells(*stencil, blocked) == Open::None) continue;
     for (int s = 0; s < stencil->size; ++s) {
       const auto su = static_cast<std::size_t>(s);
       beta[stencil->cell[su]] += stencil->weight[su] * b;
