@@ -1,0 +1,252 @@
+// The pressure a stone makes by moving (docs/flume.md, session 12): one sphere of the flume's
+// Dn50 (0.109 m) dragged at a constant speed along x through still water on the flume's CFD grid
+// (cells 0.10 x 0.0735 x 0.065 m, smaller than the stone), its porosity computed as the DEM
+// service does (dem::computePorosity, "exact", Gaussian smoothing of width sigma), the CFD
+// advanced once per coupling interval (8.26 ms, the flume's) with no drag source: what the fluid
+// does is only the volume the stone displaces (the continuity equation's d eps / dt).
+//
+// Two cases: open water (the sphere alone), and a bed: the sphere sliding over the top of a
+// simple-cubic bed of resting spheres of the same size (three layers, porosity 0.476), whose
+// Di Felice drag the fluid feels semi-implicitly as in the flume runs (fluid::ParticleForceModel,
+// momentumSourceOnGrid, dragCoefficientOnGrid), so that the displaced water has to pass through
+// the pores. Printed per sigma: the pressure-gradient force -V grad p_d (model A,
+// docs/forces.md) on the moving sphere (the component along its motion: median and largest
+// magnitude) and on a stone at rest beside its path (open water: centre 1.2 D across; bed: the
+// top-layer stone under the path at x = 1.5 m), and the largest |grad p_d| in the field.
+// The reference is potential flow (Lamb 1932, sec. 92): a sphere in steady motion through an
+// ideal fluid feels no net force (d'Alembert), and the pressure p = rho (grad phi . v) -
+// rho |grad phi|^2 / 2 of phi = -R^3 (v . r) / (2 |r|^3) gives the neighbour's force, integrated
+// here over its volume by the same trilinear interpolation of a cell-centred gradient.
+//
+//   bench_moving_stone [--speed 0.8] [--sigma 0,0.05,0.109,0.15]
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "armorflow/cfd/FlowSolver.hpp"
+#include "armorflow/dem/Porosity.hpp"
+#include "armorflow/fluid/Interpolation.hpp"
+#include "armorflow/fluid/MomentumExchange.hpp"
+#include "armorflow/fluid/ParticleForceModel.hpp"
+
+using namespace armorflow;
+
+namespace {
+
+constexpr double kRho = 1000.0;          // kg/m^3
+constexpr double kDiameter = 0.109;      // m, Dn50 of CP90/250
+constexpr double kInterval = 0.0082627;  // s, the flume's coupling interval
+
+GridSpec flumeCells() {
+  GridSpec g;
+  g.origin = Vec3(0.0, 0.0, 0.0);
+  g.spacing = Vec3(0.10, 0.0735, 0.065);
+  g.counts = {30, 12, 12};  // 3.0 x 0.882 x 0.78 m, closed
+  return g;
+}
+
+struct Figures {
+  double alongMedian = 0, alongMax = 0;  // N, moving sphere, component along its motion
+  double sideMax = 0;                    // N, |force| on the stone at rest beside the path
+  double gradMax = 0;                    // Pa/m, largest |grad p_d| in the field
+};
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+Vec3 gradientAt(const GridSpec& g, const std::vector<Vec3>& grad, const Vec3& x) {
+  const auto s = fluid::stencilAt(g, x, fluid::InterpolationMethod::Trilinear);
+  return s ? fluid::interpolate(*s, grad) : Vec3::Zero();
+}
+
+// Potential flow of a sphere of radius R at c moving with v: the pressure at x (Pa, p_d).
+double potentialPressure(const Vec3& x, const Vec3& c, const Vec3& v, double R) {
+  const Vec3 r = x - c;
+  const double d = r.norm();
+  if (d < R) return 0.0;
+  const Vec3 gradPhi =
+      -0.5 * R * R * R * (v / std::pow(d, 3) - 3.0 * v.dot(r) * r / std::pow(d, 5));
+  return kRho * gradPhi.dot(v) - 0.5 * kRho * gradPhi.squaredNorm();
+}
+
+// Centres of a simple-cubic bed of touching spheres (diameter kDiameter), three layers on the
+// floor, x in [0.3, 2.7] m, across the whole width.
+std::vector<Vec3> cubicBed(const GridSpec& g) {
+  std::vector<Vec3> c;
+  const double R = 0.5 * kDiameter;
+  for (int k = 0; k < 3; ++k)
+    for (double y = R + 0.005; y + R < g.spacing.y() * g.counts[1]; y += kDiameter)
+      for (double x = 0.3 + R; x + R < 2.7; x += kDiameter) c.emplace_back(x, y, R + k * kDiameter);
+  return c;
+}
+
+// The moving sphere is ball 0; a bed (if any) follows at rest.
+Figures run(double speed, double sigma, const Vec3& start, const Vec3& side, double distance,
+            const std::vector<Vec3>& bed) {
+  const GridSpec g = flumeCells();
+  cfd::CfdSettings s;  // walls all round, laminar, the flume's porosity limits (min 0.1, 2 1/s)
+  s.gravity = Vec3::Zero();
+  cfd::FlowSolver cfd(s, g);
+  dem::PorositySettings ps;
+  ps.smoothingLength = sigma;
+  fluid::ForceSettings fs;
+  fs.interpolation = fluid::InterpolationMethod::Trilinear;  // as the flume configs
+  fs.buoyancy = false;
+  fluid::ParticleForceModel forces(fs);
+  const double R = 0.5 * kDiameter, V = M_PI / 6.0 * std::pow(kDiameter, 3);
+  const Vec3 vel(speed, 0.0, 0.0);
+  const std::size_t n = 1 + bed.size();
+  std::vector<Eigen::Vector3d> centre(n), velocity(n, Vec3::Zero());
+  std::vector<double> radius(n, R);
+  std::vector<fluid::ParticleState> states(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i > 0) centre[i] = bed[i - 1];
+    states[i] = {i, centre[i], Vec3::Zero(), Vec3::Zero(), V, kDiameter, 2650.0};
+  }
+  velocity[0] = vel;
+  states[0].velocity = vel;
+  Figures f;
+  std::vector<double> along;
+  const int steps = static_cast<int>(std::ceil(distance / speed / kInterval));
+  const int settle = steps / 5;  // the first fifth (start of the motion) not counted
+  std::vector<fluid::ParticleForce> out;
+  for (int step = 0; step <= steps; ++step) {
+    centre[0] = start + vel * (step * kInterval);
+    states[0].position = centre[0];
+    dem::PorosityBalls balls;
+    balls.centre = centre;
+    balls.radius = radius;
+    balls.ballVelocity = velocity;
+    const auto p = dem::computePorosity(g, balls, ps);
+    cfd.setPorosity(p.porosity, p.solidVelocity);
+    if (bed.empty()) {
+      cfd.setParticleMomentumSource(std::vector<Vec3>(g.cellCount(), Vec3::Zero()));
+    } else {
+      fluid::FlowField field;
+      field.grid = g;
+      field.gravity = Vec3::Zero();
+      field.velocity = cfd.velocity();
+      field.pressureGradient = cfd.pressureGradient();
+      field.porosity = cfd.porosity();
+      forces.compute(field, states, cfd.time(), kInterval, out);
+      cfd.setParticleMomentumSource(fluid::momentumSourceOnGrid(g, states, out, fs.interpolation),
+                                    fluid::dragCoefficientOnGrid(g, states, out, fs.interpolation));
+    }
+    cfd.advance(kInterval);
+    if (step < settle) continue;
+    const auto grad = cfd.pressureGradient();
+    const double a = -V * gradientAt(g, grad, centre[0]).dot(vel.normalized());
+    along.push_back(a);
+    f.alongMax = std::max(f.alongMax, std::abs(a));
+    f.sideMax = std::max(f.sideMax, V * gradientAt(g, grad, side).norm());
+    for (const auto& x : grad) f.gradMax = std::max(f.gradMax, x.norm());
+  }
+  f.alongMedian = median(along);
+  return f;
+}
+
+// The same figures of potential flow, sampled at the same moments: the neighbour's -V grad p by
+// central differences (h = 1 mm) of the analytic pressure, and the largest |grad p| on a shell
+// one cell width (0.0735 m) outside the sphere's surface.
+Figures potential(double speed, const Vec3& start, const Vec3& side, double distance) {
+  const double R = 0.5 * kDiameter, V = M_PI / 6.0 * std::pow(kDiameter, 3), h = 1e-3;
+  const Vec3 vel(speed, 0.0, 0.0);
+  Figures f;
+  const int steps = static_cast<int>(std::ceil(distance / speed / kInterval));
+  auto grad = [&](const Vec3& x, const Vec3& c) {
+    Vec3 gp;
+    for (int d = 0; d < 3; ++d) {
+      Vec3 e = Vec3::Zero();
+      e[d] = h;
+      gp[d] = (potentialPressure(x + e, c, vel, R) - potentialPressure(x - e, c, vel, R)) / (2 * h);
+    }
+    return gp;
+  };
+  for (int n = steps / 5; n <= steps; ++n) {
+    const Vec3 c = start + vel * (n * kInterval);
+    f.sideMax = std::max(f.sideMax, V * grad(side, c).norm());
+  }
+  for (int t = 0; t < 64; ++t)
+    for (int q = 0; q < 32; ++q) {
+      const double th = M_PI * (q + 0.5) / 32, ph = 2 * M_PI * t / 64;
+      const Vec3 dir(std::cos(th), std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph));
+      f.gradMax = std::max(f.gradMax, grad(start + (R + 0.0735) * dir, start).norm());
+    }
+  return f;  // along: 0 by d'Alembert
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"pressure force of a stone moving through still water, per porosity smoothing"};
+  double speed = 0.8;
+  std::string sigmas = "0,0.05,0.109,0.15";
+  app.add_option("--speed", speed, "m/s, the sphere's speed along x")->check(CLI::Range(0.01, 5.0));
+  app.add_option("--sigma", sigmas, "m, smoothing lengths (comma-separated; 0 = none)");
+  CLI11_PARSE(app, argc, argv);
+  std::vector<double> list;
+  std::stringstream in(sigmas);
+  for (std::string item; std::getline(in, item, ',');) {
+    try {
+      list.push_back(std::stod(item));
+    } catch (const std::exception&) {
+      std::fprintf(stderr, "bench_moving_stone: --sigma item '%s' is not a number (expected m)\n",
+                   item.c_str());
+      return 2;
+    }
+    if (!(list.back() >= 0.0)) {
+      std::fprintf(stderr, "bench_moving_stone: --sigma %g, expected >= 0 m\n", list.back());
+      return 2;
+    }
+  }
+  // Path along x at mid-depth, off the cell centres; the stone at rest beside it 1.2 D across.
+  const Vec3 start(0.8, 0.41, 0.37), side(1.5, 0.41 + 1.2 * kDiameter, 0.37);
+  const double distance = 1.4;  // m
+  // Over the bed: sliding on the top layer's crests, between two rows; the stone under the path.
+  const auto bed = cubicBed(flumeCells());
+  const double top = 2.5 * kDiameter;                             // top layer's centre height
+  const double rowY = 0.5 * kDiameter + 0.005 + 3.5 * kDiameter;  // between rows 3 and 4
+  const Vec3 bedStart(0.8, rowY, top + 0.5 * std::sqrt(3.0) * kDiameter);  // touching both rows
+  Vec3 under = bed.front();
+  for (const auto& c : bed)
+    if (std::abs(c.z() - top) < 1e-9 &&
+        (c - Vec3(1.5, rowY, top)).norm() < (under - Vec3(1.5, rowY, top)).norm())
+      under = c;
+  const double W = (2650.0 - kRho) * 9.81 * M_PI / 6.0 * std::pow(kDiameter, 3);
+  std::printf(
+      "sphere D = %.3f m at %.2f m/s along x through still water, flume cells 0.10 x "
+      "0.0735 x 0.065 m, coupling interval %.4f s; submerged weight %.1f N (2650 kg/m^3)\n",
+      kDiameter, speed, kInterval, W);
+  std::printf("%-22s %14s %14s %16s %14s\n", "porosity", "moving: median", "moving: max",
+              "beside: max", "max |grad p|");
+  std::printf("%-22s %14s %14s %16s %14s\n", "", "along (N)", "|along| (N)", "|F| (N)", "(Pa/m)");
+  const Figures ref = potential(speed, start, side, distance);
+  std::printf("%-22s %14.3f %14.3f %16.3f %14.0f\n", "potential flow", 0.0, 0.0, ref.sideMax,
+              ref.gradMax);
+  for (double sigma : list) {
+    const Figures f = run(speed, sigma, start, side, distance, {});
+    char label[64];
+    std::snprintf(label, sizeof label, "exact, sigma %.3f m", sigma);
+    std::printf("%-22s %14.3f %14.3f %16.3f %14.0f\n", label, f.alongMedian, f.alongMax, f.sideMax,
+                f.gradMax);
+  }
+  std::printf(
+      "over a bed of %zu resting spheres (simple cubic, 3 layers, porosity 0.476), "
+      "sliding on the top layer between two rows:\n",
+      bed.size());
+  for (double sigma : list) {
+    const Figures f = run(speed, sigma, bedStart, under, distance, bed);
+    char label[64];
+    std::snprintf(label, sizeof label, "exact, sigma %.3f m", sigma);
+    std::printf("%-22s %14.3f %14.3f %16.3f %14.0f\n", label, f.alongMedian, f.alongMax, f.sideMax,
+                f.gradMax);
+  }
+  return 0;
+}
