@@ -25,6 +25,25 @@ Vec3 randomVec(std::mt19937_64& rng, double scale) {
   std::uniform_real_distribution<double> u(-scale, scale);
   return {u(rng), u(rng), u(rng)};
 }
+
+// n particles (ids 0 .. n-1) at uniform random positions in the box [lo, hi], each with the force
+// force(rng) draws right after its position.
+template <class MakeForce>
+void randomParticles(std::mt19937_64& rng, std::uint64_t n, const Vec3& lo, const Vec3& hi,
+                     MakeForce force, std::vector<ParticleState>& ps,
+                     std::vector<ParticleForce>& fs) {
+  std::uniform_real_distribution<double> ux(lo.x(), hi.x()), uy(lo.y(), hi.y()), uz(lo.z(), hi.z());
+  for (std::uint64_t i = 0; i < n; ++i) {
+    ParticleState p;
+    p.id = i;
+    const double x = ux(rng), y = uy(rng), z = uz(rng);
+    p.position = Vec3(x, y, z);
+    ParticleForce f = force(rng);
+    f.id = i;
+    ps.push_back(p);
+    fs.push_back(f);
+  }
+}
 }  // namespace
 
 TEST(MomentumExchange, TotalIsEqualAndOppositeToRoundOff) {
@@ -33,25 +52,22 @@ TEST(MomentumExchange, TotalIsEqualAndOppositeToRoundOff) {
   // pressure-gradient parts must not appear in the source.
   const GridSpec g = grid435();
   std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> ux(-1.1, 0.1), uy(0.45, 1.75), uz(-0.05, 1.55);
   std::vector<ParticleState> particles;
   std::vector<ParticleForce> forces;
-  for (std::uint64_t i = 0; i < 500; ++i) {
-    ParticleState p;
-    p.id = i;
-    p.position = Vec3(ux(rng), uy(rng), uz(rng));
-    particles.push_back(p);
-    ParticleForce f;
-    f.id = i;
-    f.drag = randomVec(rng, 10);
-    f.lift = randomVec(rng, 1);
-    f.addedMass = randomVec(rng, 2);
-    f.history = randomVec(rng, 0.5);
-    f.turbulent = randomVec(rng, 3);
-    f.buoyancy = randomVec(rng, 100);
-    f.pressureGradient = randomVec(rng, 100);
-    forces.push_back(f);
-  }
+  randomParticles(
+      rng, 500, Vec3(-1.1, 0.45, -0.05), Vec3(0.1, 1.75, 1.55),
+      [](std::mt19937_64& r) {
+        ParticleForce f;
+        f.drag = randomVec(r, 10);
+        f.lift = randomVec(r, 1);
+        f.addedMass = randomVec(r, 2);
+        f.history = randomVec(r, 0.5);
+        f.turbulent = randomVec(r, 3);
+        f.buoyancy = randomVec(r, 100);
+        f.pressureGradient = randomVec(r, 100);
+        return f;
+      },
+      particles, forces);
   for (auto method : {InterpolationMethod::Centre, InterpolationMethod::Trilinear}) {
     MomentumSourceStats stats;
     const auto source = momentumSourceOnGrid(g, particles, forces, method, {}, &stats);
@@ -174,25 +190,23 @@ TEST(MomentumExchange, SauterDiameterPerCell) {
 TEST(MomentumExchange, DragCoefficientFollowsTheDragStencil) {
   const GridSpec g = grid435();
   std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> ux(-1.1, 0.1), uy(0.45, 1.75), uz(-0.05, 1.55),
-      ub(0.1, 20.0);
+  std::uniform_real_distribution<double> ub(0.1, 20.0);
   const Vec3 slip(0.3, -0.1, 0.05);
   for (auto method : {InterpolationMethod::Centre, InterpolationMethod::Trilinear}) {
-    double inGrid = 0.0;
     std::vector<ParticleState> ps;
     std::vector<ParticleForce> fs;
-    for (std::uint64_t i = 0; i < 200; ++i) {
-      ParticleState p;
-      p.id = i;
-      p.position = Vec3(ux(rng), uy(rng), uz(rng));
-      ParticleForce f;
-      f.id = i;
-      f.dragCoefficient = ub(rng);
-      f.drag = f.dragCoefficient * slip;
-      if (g.cellOf(p.position)) inGrid += f.dragCoefficient;
-      ps.push_back(p);
-      fs.push_back(f);
-    }
+    randomParticles(
+        rng, 200, Vec3(-1.1, 0.45, -0.05), Vec3(0.1, 1.75, 1.55),
+        [&](std::mt19937_64& r) {
+          ParticleForce f;
+          f.dragCoefficient = ub(r);
+          f.drag = f.dragCoefficient * slip;
+          return f;
+        },
+        ps, fs);
+    double inGrid = 0.0;
+    for (std::size_t i = 0; i < ps.size(); ++i)
+      if (g.cellOf(ps[i].position)) inGrid += fs[i].dragCoefficient;
     const auto beta = dragCoefficientOnGrid(g, ps, fs, method);
     const auto source = momentumSourceOnGrid(g, ps, fs, method);
     ASSERT_EQ(beta.size(), g.cellCount());
@@ -252,20 +266,17 @@ TEST(MomentumExchange, BlockedCellsKeepMomentumOfEveryParticleWithAnOpenCell) {
     for (int j = 0; j < g.counts[1]; ++j)
       for (int i = 0; i < g.counts[0]; ++i) blocked[g.index(i, j, k)] = 1;
   std::mt19937_64 rng(17);
-  std::uniform_real_distribution<double> ux(-1.0, 0.0), uy(0.5, 1.7), uz(0.0, 1.5);
   std::vector<ParticleState> ps;
   std::vector<ParticleForce> fs;
-  for (std::uint64_t i = 0; i < 300; ++i) {
-    ParticleState p;
-    p.id = i;
-    p.position = Vec3(ux(rng), uy(rng), uz(rng));
-    ParticleForce f;
-    f.id = i;
-    f.drag = randomVec(rng, 10);
-    f.turbulent = randomVec(rng, 1);
-    ps.push_back(p);
-    fs.push_back(f);
-  }
+  randomParticles(
+      rng, 300, Vec3(-1.0, 0.5, 0.0), Vec3(0.0, 1.7, 1.5),
+      [](std::mt19937_64& r) {
+        ParticleForce f;
+        f.drag = randomVec(r, 10);
+        f.turbulent = randomVec(r, 1);
+        return f;
+      },
+      ps, fs);
   for (auto method : {InterpolationMethod::Centre, InterpolationMethod::Trilinear}) {
     MomentumSourceStats stats;
     const auto source = momentumSourceOnGrid(g, ps, fs, method, blocked, &stats);
