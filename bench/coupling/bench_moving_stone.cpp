@@ -18,7 +18,11 @@
 // rho |grad phi|^2 / 2 of phi = -R^3 (v . r) / (2 |r|^3) gives the neighbour's force, integrated
 // here over its volume by the same trilinear interpolation of a cell-centred gradient.
 //
-//   bench_moving_stone [--speed 0.8] [--sigma 0,0.05,0.109,0.15]
+// A third case puts the bed in a current (--inflow, m/s; 0 = skip) and compares the loads while
+// the sphere moves with those of the last second before, at rest in its groove: what the stone's
+// motion adds to the loads the flow already makes.
+//
+//   bench_moving_stone [--speed 0.8] [--sigma 0,0.05,0.109,0.15] [--inflow 1.0]
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
@@ -51,8 +55,9 @@ GridSpec flumeCells() {
 
 struct Figures {
   double alongMedian = 0, alongMax = 0;  // N, moving sphere, component along its motion
-  double sideMax = 0;                    // N, |force| on the stone at rest beside the path
-  double gradMax = 0;                    // Pa/m, largest |grad p_d| in the field
+  double sideMax = 0;  // N, |force| on the stone beside the path (bed: any within 0.3 m)
+  double gradMax = 0;  // Pa/m, largest |grad p_d| in the field
+  double restSideMax = 0, restGradMax = 0;  // the same over the last second before the motion
 };
 
 double median(std::vector<double> v) {
@@ -87,13 +92,21 @@ std::vector<Vec3> cubicBed(const GridSpec& g) {
   return c;
 }
 
-// The moving sphere is ball 0; a bed (if any) follows at rest.
+// The moving sphere is ball 0; a bed (if any) follows at rest. inflow > 0: a current (inlet at
+// x = 0, outlet at x = 3 m, free-slip lid) develops for 3 s over the bed with the sphere at rest
+// at `start` before it moves.
 Figures run(double speed, double sigma, const Vec3& start, const Vec3& side, double distance,
-            const std::vector<Vec3>& bed) {
+            const std::vector<Vec3>& bed, double inflow) {
   const GridSpec g = flumeCells();
   cfd::CfdSettings s;  // walls all round, laminar, the flume's porosity limits (min 0.1, 2 1/s)
   s.gravity = Vec3::Zero();
+  if (inflow > 0.0) {
+    s.boundary[cfd::XMin].type = cfd::BoundaryType::Inlet;
+    s.boundary[cfd::XMax].type = cfd::BoundaryType::Outlet;
+    s.boundary[cfd::ZMax].type = cfd::BoundaryType::FreeSlip;
+  }
   cfd::FlowSolver cfd(s, g);
+  cfd.setInletVelocity(inflow);
   dem::PorositySettings ps;
   ps.smoothingLength = sigma;
   fluid::ForceSettings fs;
@@ -110,16 +123,29 @@ Figures run(double speed, double sigma, const Vec3& start, const Vec3& side, dou
     if (i > 0) centre[i] = bed[i - 1];
     states[i] = {i, centre[i], Vec3::Zero(), Vec3::Zero(), V, kDiameter, 2650.0};
   }
-  velocity[0] = vel;
-  states[0].velocity = vel;
   Figures f;
   std::vector<double> along;
   const int steps = static_cast<int>(std::ceil(distance / speed / kInterval));
   const int settle = steps / 5;  // the first fifth (start of the motion) not counted
+  const int develop = inflow > 0.0 ? static_cast<int>(std::ceil(3.0 / kInterval)) : 0;
+  const int rest = static_cast<int>(std::ceil(1.0 / kInterval));
   std::vector<fluid::ParticleForce> out;
-  for (int step = 0; step <= steps; ++step) {
-    centre[0] = start + vel * (step * kInterval);
+  // The largest -V grad p_d on the stone beside the path (open water) or on any bed stone within
+  // 0.3 m of the moving sphere.
+  auto neighbourMax = [&](const std::vector<Vec3>& grad) {
+    if (bed.empty()) return V * gradientAt(g, grad, side).norm();
+    double m = 0.0;
+    for (std::size_t i = 1; i < n; ++i)
+      if ((centre[i] - centre[0]).norm() < 0.3)
+        m = std::max(m, V * gradientAt(g, grad, centre[i]).norm());
+    return m;
+  };
+  for (int step = -develop; step <= steps; ++step) {
+    const bool moving = step >= 0;
+    centre[0] = start + vel * (std::max(step, 0) * kInterval);
+    velocity[0] = moving ? vel : Vec3::Zero();
     states[0].position = centre[0];
+    states[0].velocity = velocity[0];
     dem::PorosityBalls balls;
     balls.centre = centre;
     balls.radius = radius;
@@ -140,12 +166,20 @@ Figures run(double speed, double sigma, const Vec3& start, const Vec3& side, dou
                                     fluid::dragCoefficientOnGrid(g, states, out, fs.interpolation));
     }
     cfd.advance(kInterval);
+    if (!moving) {
+      if (step >= -rest) {
+        const auto grad = cfd.pressureGradient();
+        f.restSideMax = std::max(f.restSideMax, neighbourMax(grad));
+        for (const auto& x : grad) f.restGradMax = std::max(f.restGradMax, x.norm());
+      }
+      continue;
+    }
     if (step < settle) continue;
     const auto grad = cfd.pressureGradient();
     const double a = -V * gradientAt(g, grad, centre[0]).dot(vel.normalized());
     along.push_back(a);
     f.alongMax = std::max(f.alongMax, std::abs(a));
-    f.sideMax = std::max(f.sideMax, V * gradientAt(g, grad, side).norm());
+    f.sideMax = std::max(f.sideMax, neighbourMax(grad));
     for (const auto& x : grad) f.gradMax = std::max(f.gradMax, x.norm());
   }
   f.alongMedian = median(along);
@@ -188,6 +222,9 @@ int main(int argc, char** argv) {
   CLI::App app{"pressure force of a stone moving through still water, per porosity smoothing"};
   double speed = 0.8;
   std::string sigmas = "0,0.05,0.109,0.15";
+  double inflow = 1.0;
+  app.add_option("--inflow", inflow, "m/s, bulk velocity of the current over the bed (third case)")
+      ->check(CLI::Range(0.0, 3.0));
   app.add_option("--speed", speed, "m/s, the sphere's speed along x")->check(CLI::Range(0.01, 5.0));
   app.add_option("--sigma", sigmas, "m, smoothing lengths (comma-separated; 0 = none)");
   CLI11_PARSE(app, argc, argv);
@@ -231,7 +268,7 @@ int main(int argc, char** argv) {
   std::printf("%-22s %14.3f %14.3f %16.3f %14.0f\n", "potential flow", 0.0, 0.0, ref.sideMax,
               ref.gradMax);
   for (double sigma : list) {
-    const Figures f = run(speed, sigma, start, side, distance, {});
+    const Figures f = run(speed, sigma, start, side, distance, {}, 0.0);
     char label[64];
     std::snprintf(label, sizeof label, "exact, sigma %.3f m", sigma);
     std::printf("%-22s %14.3f %14.3f %16.3f %14.0f\n", label, f.alongMedian, f.alongMax, f.sideMax,
@@ -242,11 +279,28 @@ int main(int argc, char** argv) {
       "sliding on the top layer between two rows:\n",
       bed.size());
   for (double sigma : list) {
-    const Figures f = run(speed, sigma, bedStart, under, distance, bed);
+    const Figures f = run(speed, sigma, bedStart, under, distance, bed, 0.0);
     char label[64];
     std::snprintf(label, sizeof label, "exact, sigma %.3f m", sigma);
     std::printf("%-22s %14.3f %14.3f %16.3f %14.0f\n", label, f.alongMedian, f.alongMax, f.sideMax,
                 f.gradMax);
+  }
+  if (inflow > 0.0) {
+    std::printf(
+        "the same bed in a current of %.2f m/s (bulk, inlet at x = 0), developed for 3 s "
+        "with the sphere at rest in its groove; at rest = the last second before it "
+        "moves:\n",
+        inflow);
+    std::printf("%-22s %14s %14s %16s %14s %16s %14s\n", "porosity", "moving: median",
+                "moving: max", "bed stones: max", "max |grad p|", "at rest: stones",
+                "at rest: grad p");
+    for (double sigma : list) {
+      const Figures f = run(speed, sigma, bedStart, under, distance, bed, inflow);
+      char label[64];
+      std::snprintf(label, sizeof label, "exact, sigma %.3f m", sigma);
+      std::printf("%-22s %14.3f %14.3f %16.3f %14.0f %16.3f %14.0f\n", label, f.alongMedian,
+                  f.alongMax, f.sideMax, f.gradMax, f.restSideMax, f.restGradMax);
+    }
   }
   return 0;
 }
