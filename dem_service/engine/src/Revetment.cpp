@@ -490,16 +490,22 @@ void takeRemoved(const std::vector<std::size_t>& all, const std::vector<std::siz
   for (std::size_t i : rep.removedStones) rep.removedMass += shapes[i].mass();
 }
 
-// "i, j, ..." of the planned stones `which` and their total mass (kg), for the build's log.
-std::pair<std::string, double> listStones(const std::vector<std::size_t>& which,
-                                          const std::vector<RigidShape>& shapes) {
+// The log line of a settling round that found `which` (plan indices) of `of` stones outside the
+// layer: their count, mass and indices, what happens to them (`fate`, under config key `key`)
+// and to the rest (`after`).
+std::string looseStonesMessage(const std::vector<std::size_t>& which, std::size_t of,
+                               const std::vector<RigidShape>& shapes, const char* fate,
+                               const char* key, const std::string& after) {
   std::ostringstream ids;
   double mass = 0.0;
   for (std::size_t k = 0; k < which.size(); ++k) {
     ids << (k ? ", " : "") << which[k];
     mass += shapes[which[k]].mass();
   }
-  return {ids.str(), mass};
+  return std::string(fmt() << "revetment: " << which.size() << " of " << of << " stone(s) (" << mass
+                           << " kg) came to rest on the flume floor outside the layer and are "
+                           << fate << " (" << key << "; planned stones " << ids.str() << "); "
+                           << after);
 }
 
 std::vector<Pose> plannedPoses(const RevetmentPlan& plan, const std::vector<std::size_t>& which) {
@@ -756,13 +762,9 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
             nextPoses.push_back(
                 {c + q * (poses[k].position - x0[b]), (q * poses[k].orientation).normalized()});
           }
-          const auto [ids, outMass] = listStones(out, shapes);
-          log.info(std::string(fmt() << "revetment: " << out.size() << " of " << kept.size()
-                                     << " stone(s) (" << outMass
-                                     << " kg) came to rest on the flume floor outside the layer "
-                                        "and are put back into the layer's lowest gaps "
-                                        "(revetment.replace_loose_stones; planned stones "
-                                     << ids << "); all settle again"));
+          log.info(looseStonesMessage(out, kept.size(), shapes,
+                                      "put back into the layer's lowest gaps",
+                                      "revetment.replace_loose_stones", "all settle again"));
           poses = std::move(nextPoses);
           continue;
         }
@@ -773,13 +775,9 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
                     << " settling rounds (revetment.remove_loose_stones); they are kept"));
           break;
         }
-        const auto [ids, outMass] = listStones(out, shapes);
-        log.info(std::string(fmt() << "revetment: " << out.size() << " of " << kept.size()
-                                   << " stone(s) (" << outMass
-                                   << " kg) came to rest on the flume floor outside the layer "
-                                      "and are removed (revetment.remove_loose_stones; planned "
-                                      "stones "
-                                   << ids << "); the other " << stay.size() << " settle again"));
+        log.info(looseStonesMessage(out, kept.size(), shapes, "removed",
+                                    "revetment.remove_loose_stones",
+                                    "the other " + std::to_string(stay.size()) + " settle again"));
         kept = std::move(stay);
         poses = std::move(moved);
       }
