@@ -12,7 +12,8 @@
 // the pores. Printed per sigma: the pressure-gradient force -V grad p_d (model A,
 // docs/forces.md) on the moving sphere (the component along its motion: median and largest
 // magnitude) and on a stone at rest beside its path (open water: centre 1.2 D across; bed: the
-// top-layer stone under the path at x = 1.5 m), and the largest |grad p_d| in the field.
+// largest on the bed stones within 0.3 m of the moving sphere), and the largest |grad p_d| in
+// the field.
 // The reference is potential flow (Lamb 1932, sec. 92): a sphere in steady motion through an
 // ideal fluid feels no net force (d'Alembert), and the pressure p = rho (grad phi . v) -
 // rho |grad phi|^2 / 2 of phi = -R^3 (v . r) / (2 |r|^3) gives the neighbour's force, integrated
@@ -92,8 +93,9 @@ std::vector<Vec3> cubicBed(const GridSpec& g) {
   return c;
 }
 
-// The moving sphere is ball 0; a bed (if any) follows at rest. inflow > 0: a current (inlet at
-// x = 0, outlet at x = 3 m, free-slip lid) develops for 3 s over the bed with the sphere at rest
+// The moving sphere is ball 0; a bed (if any) follows at rest. `side`: the neighbour in open
+// water (with a bed the neighbours are the bed stones within 0.3 m). inflow > 0: a current (inlet
+// at x = 0, outlet at x = 3 m, free-slip lid) develops for 3 s over the bed with the sphere at rest
 // at `start` before it moves.
 Figures run(double speed, double sigma, const Vec3& start, const Vec3& side, double distance,
             const std::vector<Vec3>& bed, double inflow) {
@@ -246,16 +248,20 @@ int main(int argc, char** argv) {
   // Path along x at mid-depth, off the cell centres; the stone at rest beside it 1.2 D across.
   const Vec3 start(0.8, 0.41, 0.37), side(1.5, 0.41 + 1.2 * kDiameter, 0.37);
   const double distance = 1.4;  // m
-  // Over the bed: sliding on the top layer's crests, between two rows; the stone under the path.
+  // Over the bed: sliding on the top layer's crests, between two rows.
   const auto bed = cubicBed(flumeCells());
   const double top = 2.5 * kDiameter;                             // top layer's centre height
   const double rowY = 0.5 * kDiameter + 0.005 + 3.5 * kDiameter;  // between rows 3 and 4
   const Vec3 bedStart(0.8, rowY, top + 0.5 * std::sqrt(3.0) * kDiameter);  // touching both rows
-  Vec3 under = bed.front();
-  for (const auto& c : bed)
-    if (std::abs(c.z() - top) < 1e-9 &&
-        (c - Vec3(1.5, rowY, top)).norm() < (under - Vec3(1.5, rowY, top)).norm())
-      under = c;
+  // One row of the table: sigma, then the moving sphere's, the neighbours' and the field's figures.
+  auto row = [](double sigma, const Figures& f, bool withRest) {
+    char label[64];
+    std::snprintf(label, sizeof label, "exact, sigma %.3f m", sigma);
+    std::printf("%-22s %14.3f %14.3f %16.3f %14.0f", label, f.alongMedian, f.alongMax, f.sideMax,
+                f.gradMax);
+    if (withRest) std::printf(" %16.3f %14.0f", f.restSideMax, f.restGradMax);
+    std::printf("\n");
+  };
   const double W = (2650.0 - kRho) * 9.81 * M_PI / 6.0 * std::pow(kDiameter, 3);
   std::printf(
       "sphere D = %.3f m at %.2f m/s along x through still water, flume cells 0.10 x "
@@ -267,24 +273,13 @@ int main(int argc, char** argv) {
   const Figures ref = potential(speed, start, side, distance);
   std::printf("%-22s %14.3f %14.3f %16.3f %14.0f\n", "potential flow", 0.0, 0.0, ref.sideMax,
               ref.gradMax);
-  for (double sigma : list) {
-    const Figures f = run(speed, sigma, start, side, distance, {}, 0.0);
-    char label[64];
-    std::snprintf(label, sizeof label, "exact, sigma %.3f m", sigma);
-    std::printf("%-22s %14.3f %14.3f %16.3f %14.0f\n", label, f.alongMedian, f.alongMax, f.sideMax,
-                f.gradMax);
-  }
+  for (double sigma : list) row(sigma, run(speed, sigma, start, side, distance, {}, 0.0), false);
   std::printf(
       "over a bed of %zu resting spheres (simple cubic, 3 layers, porosity 0.476), "
       "sliding on the top layer between two rows:\n",
       bed.size());
-  for (double sigma : list) {
-    const Figures f = run(speed, sigma, bedStart, under, distance, bed, 0.0);
-    char label[64];
-    std::snprintf(label, sizeof label, "exact, sigma %.3f m", sigma);
-    std::printf("%-22s %14.3f %14.3f %16.3f %14.0f\n", label, f.alongMedian, f.alongMax, f.sideMax,
-                f.gradMax);
-  }
+  for (double sigma : list)
+    row(sigma, run(speed, sigma, bedStart, side, distance, bed, 0.0), false);
   if (inflow > 0.0) {
     std::printf(
         "the same bed in a current of %.2f m/s (bulk, inlet at x = 0), developed for 3 s "
@@ -294,13 +289,8 @@ int main(int argc, char** argv) {
     std::printf("%-22s %14s %14s %16s %14s %16s %14s\n", "porosity", "moving: median",
                 "moving: max", "bed stones: max", "max |grad p|", "at rest: stones",
                 "at rest: grad p");
-    for (double sigma : list) {
-      const Figures f = run(speed, sigma, bedStart, under, distance, bed, inflow);
-      char label[64];
-      std::snprintf(label, sizeof label, "exact, sigma %.3f m", sigma);
-      std::printf("%-22s %14.3f %14.3f %16.3f %14.0f %16.3f %14.0f\n", label, f.alongMedian,
-                  f.alongMax, f.sideMax, f.gradMax, f.restSideMax, f.restGradMax);
-    }
+    for (double sigma : list)
+      row(sigma, run(speed, sigma, bedStart, side, distance, bed, inflow), true);
   }
   return 0;
 }
