@@ -10,9 +10,9 @@ using namespace armorflow::testing;
 
 TEST(CoupledRun, AllStagesOnLoopbackWriteReadableResults) {
   const std::string dir = tempDir("stages");
-  const auto r = run({bin("armorflow"), "run", src("tests/integration/configs/tiny.yaml"), "--out",
-                      dir + "/run"},
-                     dir);
+  const auto r = run(
+      {bin("armorflow"), "run", src("tests/integration/configs/tiny.yaml"), "--out", dir + "/run"},
+      dir);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("run complete"), std::string::npos);
   EXPECT_NE(r.out.find("results: " + dir + "/run/results.h5"), std::string::npos) << r.out;
@@ -37,7 +37,8 @@ TEST(CoupledRun, AllStagesOnLoopbackWriteReadableResults) {
   EXPECT_GT(u, 0.1);
   EXPECT_LT(u, 1.0);
   // The fluid pushed the spheres downstream (+x) during two-way coupling.
-  const double fx = std::stod(h5py(h5, "float(max(f['snapshots/%s/dem/fluid_force' % k][:, 0].max() for k in f['snapshots']))"));
+  const double fx = std::stod(h5py(
+      h5, "float(max(f['snapshots/%s/dem/fluid_force' % k][:, 0].max() for k in f['snapshots']))"));
   EXPECT_GT(fx, 0.0);
   // The XDMF index names the HDF5 datasets.
   const std::string xmf = readFile(dir + "/run/results.xmf");
@@ -45,10 +46,45 @@ TEST(CoupledRun, AllStagesOnLoopbackWriteReadableResults) {
   EXPECT_NE(xmf.find("results.h5:/snapshots/000001/cfd/velocity"), std::string::npos);
   // The resolved config and both logs are in the run directory.
   EXPECT_NE(readFile(dir + "/run/config.yaml").find("tiny"), std::string::npos);
-  EXPECT_NE(readFile(dir + "/run/logs/dem_service.log").find("shutdown: run complete"), std::string::npos);
-  EXPECT_NE(readFile(dir + "/run/logs/cfd_service.log").find("shutdown: run complete"), std::string::npos);
+  EXPECT_NE(readFile(dir + "/run/logs/dem_service.log").find("shutdown: run complete"),
+            std::string::npos);
+  EXPECT_NE(readFile(dir + "/run/logs/cfd_service.log").find("shutdown: run complete"),
+            std::string::npos);
+  // At the default level (info) no debug line is written.
+  EXPECT_EQ(readFile(dir + "/run/logs/cfd_service.log").find(" debug "), std::string::npos);
   // No process of the group is left.
   EXPECT_TRUE(gone({childPid(r.err, "dem_service"), childPid(r.err, "cfd_service")}));
+}
+
+// --log-level debug of the coupler reaches the services it launches (ARMORFLOW_LOG_LEVEL): the
+// CFD logs every outer iteration of its time steps with both residuals.
+TEST(CoupledRun, LogLevelDebugReachesTheLaunchedServices) {
+  const std::string dir = tempDir("debuglog");
+  const auto r = run({bin("armorflow"), "--log-level", "debug", "run",
+                      src("tests/integration/configs/tiny.yaml"), "--out", dir + "/run"},
+                     dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string cfd = readFile(dir + "/run/logs/cfd_service.log");
+  EXPECT_NE(cfd.find(" debug   cfd"), std::string::npos) << cfd.substr(0, 2000);
+  EXPECT_NE(cfd.find(" outer 1: momentum "), std::string::npos) << cfd.substr(0, 2000);
+  EXPECT_NE(cfd.find(" continuity "), std::string::npos);
+}
+
+// An unknown level is refused before anything starts, by the coupler and by a service, naming
+// the option and the value.
+TEST(CommandLine, UnknownLogLevelIsRefusedNamingTheOptionAndTheValue) {
+  const std::string dir = tempDir("badlevel");
+  const auto a = run({bin("armorflow"), "--log-level", "loud", "check",
+                      src("tests/integration/configs/tiny.yaml")},
+                     dir);
+  EXPECT_EQ(a.code, 1) << a.err;  // bad command line (README, exit codes)
+  EXPECT_NE(a.err.find("--log-level"), std::string::npos) << a.err;
+  EXPECT_NE(a.err.find("loud"), std::string::npos) << a.err;
+  const auto s = run(
+      {bin("cfd_service"), "--listen", "ipc://" + dir + "/x.sock", "--log-level", "verbose"}, dir);
+  EXPECT_EQ(s.code, 1) << s.err;
+  EXPECT_NE(s.err.find("--log-level"), std::string::npos) << s.err;
+  EXPECT_NE(s.err.find("verbose"), std::string::npos) << s.err;
 }
 
 TEST(CoupledRun, ParallelSchemeGivesTheSameStagesAndKeepsClocksInStep) {
@@ -68,12 +104,13 @@ TEST(CoupledRun, ParallelSchemeGivesTheSameStagesAndKeepsClocksInStep) {
 // lambda(t) rho V |g|, and the stage must end at the full load.
 TEST(CoupledRun, OneWayLoadRampRaisesTheFluidLoadsOnTheDemAlongAHalfCosine) {
   const std::string dir = tempDir("ramp");
-  const auto r = run({bin("armorflow"), "run", src("tests/integration/configs/tiny.yaml"), "--out",
-                      dir + "/run", "--set", "flow.steps=[{velocity: 0.3, duration: 0.02}]",
-                      "--set", "coupling.one_way.duration=0.1", "--set", "coupling.one_way.ramp=0.08",
-                      "--set", "coupling.forces.drag.correction_factor=0", "--set",
-                      "coupling.forces.pressure_gradient.enabled=false", "--set", "output.interval=0.005"},
-                     dir);
+  const auto r =
+      run({bin("armorflow"), "run", src("tests/integration/configs/tiny.yaml"), "--out",
+           dir + "/run", "--set", "flow.steps=[{velocity: 0.3, duration: 0.02}]", "--set",
+           "coupling.one_way.duration=0.1", "--set", "coupling.one_way.ramp=0.08", "--set",
+           "coupling.forces.drag.correction_factor=0", "--set",
+           "coupling.forces.pressure_gradient.enabled=false", "--set", "output.interval=0.005"},
+          dir);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE((r.out + r.err).find("rise from 0 to full over 0.08 s"), std::string::npos) << r.err;
   const std::string h5 = dir + "/run/results.h5";
@@ -82,12 +119,14 @@ TEST(CoupledRun, OneWayLoadRampRaisesTheFluidLoadsOnTheDemAlongAHalfCosine) {
     std::ofstream py(dir + "/check.py");
     py << "import sys, h5py, numpy as np\n"
           "f = h5py.File(sys.argv[1], 'r')\n"
-          "st = f['series/stage'][:]; t = f['series/time'][:]; i = int(np.argmax(st == 2)); t0 = t[i - 1]\n"
+          "st = f['series/stage'][:]; t = f['series/time'][:]; i = int(np.argmax(st == 2)); t0 = "
+          "t[i - 1]\n"
           "rows = []\n"
           "for k in f['snapshots']:\n"
           "    s = f['snapshots'][k]\n"
           "    if int(s.attrs['stage'][0]) != 2: continue\n"
-          "    tt = float(s.attrs['time'][0]) - t0; lam = 0.5 * (1 - np.cos(np.pi * min(tt, 0.08) / 0.08))\n"
+          "    tt = float(s.attrs['time'][0]) - t0; lam = 0.5 * (1 - np.cos(np.pi * min(tt, 0.08) "
+          "/ 0.08))\n"
           "    full = 1000 * 9.81 * s['dem/volume'][:]\n"
           "    rows.append((lam, float(np.abs(s['dem/fluid_force'][:, 2] - lam * full).max()),\n"
           "                 float(np.abs(s['dem/fluid_force'][:, :2]).max())))\n"

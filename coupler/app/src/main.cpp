@@ -3,20 +3,22 @@
 // Exit codes: README.md "Exit codes".
 #include <CLI/CLI.hpp>
 
+#include <unistd.h>
 #include <atomic>
 #include <csignal>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <iostream>
-#include <unistd.h>
 
+#include "Subcommands.hpp"
 #include "armorflow/common/Config.hpp"
 #include "armorflow/common/Error.hpp"
+#include "armorflow/common/Log.hpp"
 #include "armorflow/common/Memory.hpp"
 #include "armorflow/coupler/Conductor.hpp"
 #include "armorflow/coupling/RunSettings.hpp"
 #include "armorflow/wire/Curve.hpp"
-#include "Subcommands.hpp"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -41,6 +43,12 @@ int main(int argc, char** argv) {
   using armorflow::ExitCode;
   CLI::App app{"ArmorFlow: coupled DEM-CFD simulation of armor-stone revetments"};
   app.require_subcommand(1);
+  std::string logLevel = "info";
+  app.add_option("--log-level", logLevel,
+                 "debug, info, warning or error, of the coupler and of the services it launches "
+                 "(debug: the CFD's outer iterations of every step)")
+      ->envname("ARMORFLOW_LOG_LEVEL")
+      ->check(CLI::IsMember({"debug", "info", "warning", "error"}));
   std::string configPath, outDir;
   std::vector<std::string> sets;
 
@@ -55,24 +63,28 @@ int main(int argc, char** argv) {
 
   std::string resumeDir;
   auto* resume = app.add_subcommand(
-      "resume", "continue an interrupted run from its latest complete checkpoint, with its own "
-                "config.yaml, appending to its results.h5 (docs/checkpoint.md)");
-  resume->add_option("run_dir", resumeDir, "the run directory")->required()->check(CLI::ExistingDirectory);
+      "resume",
+      "continue an interrupted run from its latest complete checkpoint, with its own "
+      "config.yaml, appending to its results.h5 (docs/checkpoint.md)");
+  resume->add_option("run_dir", resumeDir, "the run directory")
+      ->required()
+      ->check(CLI::ExistingDirectory);
 
   auto* schema = app.add_subcommand("schema", "print every configuration key as a Markdown table");
 
   std::string keyDir, keyName = "coupler";
   auto* keygen = app.add_subcommand(
-      "keygen", "write a CURVE key pair: DIR/NAME.key (public) and DIR/NAME.key_secret (mode "
-                "0600) for authenticated, encrypted connections (docs/security.md)");
-  keygen->add_option("--out", keyDir, "folder of the key files (created with mode 0700)")->required();
+      "keygen",
+      "write a CURVE key pair: DIR/NAME.key (public) and DIR/NAME.key_secret (mode "
+      "0600) for authenticated, encrypted connections (docs/security.md)");
+  keygen->add_option("--out", keyDir, "folder of the key files (created with mode 0700)")
+      ->required();
   keygen->add_option("--name", keyName, "name of the pair: coupler, dem_service, cfd_service, ...")
       ->capture_default_str();
   // measured, calibrate, synth, diagnose: each in its own source file (Subcommands.hpp).
-  const armorflow::app::Subcommand more[] = {armorflow::app::addMeasuredCommand(app),
-                                             armorflow::app::addCalibrateCommand(app),
-                                             armorflow::app::addSynthCommand(app),
-                                             armorflow::app::addDiagnoseCommand(app)};
+  const armorflow::app::Subcommand more[] = {
+      armorflow::app::addMeasuredCommand(app), armorflow::app::addCalibrateCommand(app),
+      armorflow::app::addSynthCommand(app), armorflow::app::addDiagnoseCommand(app)};
 
   try {
     app.parse(argc, argv);
@@ -80,6 +92,8 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : static_cast<int>(ExitCode::Usage);
   }
+  armorflow::Logger::setLevel(armorflow::logLevelNames().at(logLevel));
+  ::setenv("ARMORFLOW_LOG_LEVEL", logLevel.c_str(), 1);  // the level of the services launched
 
   try {
     for (const auto& m : more)
@@ -108,7 +122,9 @@ int main(int argc, char** argv) {
     std::signal(SIGTERM, onSignal);
     std::signal(SIGPIPE, SIG_IGN);
     armorflow::coupler::RunOptions opt;
-    opt.runDir = resume->parsed() ? resumeDir : outDir.empty() ? defaultRunDir(settings.name) : outDir;
+    opt.runDir = resume->parsed() ? resumeDir
+                 : outDir.empty() ? defaultRunDir(settings.name)
+                                  : outDir;
     opt.resume = resume->parsed();
     opt.executableDir = executableDir();
     opt.stop = &g_stop;

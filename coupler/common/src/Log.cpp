@@ -11,14 +11,26 @@ std::mutex g_mutex;
 const auto g_start = std::chrono::steady_clock::now();
 const char* levelName(LogLevel l) {
   switch (l) {
-    case LogLevel::Debug: return "debug";
-    case LogLevel::Info: return "info";
-    case LogLevel::Warning: return "WARNING";
-    case LogLevel::Error: return "ERROR";
+    case LogLevel::Debug:
+      return "debug";
+    case LogLevel::Info:
+      return "info";
+    case LogLevel::Warning:
+      return "WARNING";
+    case LogLevel::Error:
+      return "ERROR";
   }
   return "?";
 }
 }  // namespace
+
+const std::map<std::string, LogLevel>& logLevelNames() {
+  static const std::map<std::string, LogLevel> names{{"debug", LogLevel::Debug},
+                                                     {"info", LogLevel::Info},
+                                                     {"warning", LogLevel::Warning},
+                                                     {"error", LogLevel::Error}};
+  return names;
+}
 
 void Logger::setLevel(LogLevel level) { g_level = static_cast<int>(level); }
 LogLevel Logger::level() { return static_cast<LogLevel>(g_level.load()); }

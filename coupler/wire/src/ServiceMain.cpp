@@ -42,8 +42,7 @@ void configureCurve(ServiceOptions& opt, const std::string& secretFile,
 }
 }  // namespace
 
-int serviceMain(int argc, char** argv, Role role, const std::string& name,
-                SolverHandler& handler) {
+int serviceMain(int argc, char** argv, Role role, const std::string& name, SolverHandler& handler) {
   keepFreedMemoryForReuse();
   CLI::App app{"ArmorFlow " + name + ": a solver service speaking the coupling protocol"};
   ServiceOptions opt;
@@ -68,11 +67,18 @@ int serviceMain(int argc, char** argv, Role role, const std::string& name,
                "listen without CURVE on a non-loopback endpoint (anyone who can reach it may "
                "connect)")
       ->envname("ARMORFLOW_ALLOW_PLAIN_REMOTE");
+  std::string level = "info";
+  app.add_option("--log-level", level,
+                 "debug, info, warning or error (debug: the CFD's outer iterations of every "
+                 "step); a coupler that launches the service passes its own level")
+      ->envname("ARMORFLOW_LOG_LEVEL")
+      ->check(CLI::IsMember({"debug", "info", "warning", "error"}));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : static_cast<int>(ExitCode::Usage);
   }
+  Logger::setLevel(logLevelNames().at(level));
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   opt.role = role;

@@ -2,6 +2,7 @@
 // A named logger per component (preCICE style). Output goes to stderr with the wall-clock time
 // since start, level and name; warnings are counted per logger so a run can report them.
 #include <atomic>
+#include <map>
 #include <sstream>
 #include <string>
 #include <string_view>
@@ -25,6 +26,10 @@ class fmt {
 
 enum class LogLevel { Debug = 0, Info = 1, Warning = 2, Error = 3 };
 
+// The names of the levels as the command lines take them (--log-level, ARMORFLOW_LOG_LEVEL):
+// debug, info, warning, error.
+const std::map<std::string, LogLevel>& logLevelNames();
+
 class Logger {
  public:
   explicit Logger(std::string name) : name_(std::move(name)) {}
@@ -47,7 +52,5 @@ class Logger {
   std::string name_;
   mutable std::atomic<long> warnings_{0};
 };
-
-
 
 }  // namespace armorflow
