@@ -59,6 +59,9 @@ struct Figures {
   double sideMax = 0;  // N, |force| on the stone beside the path (bed: any within 0.3 m)
   double gradMax = 0;  // Pa/m, largest |grad p_d| in the field
   double restSideMax = 0, restGradMax = 0;  // the same over the last second before the motion
+  // Per coupling interval from the start of the motion (step 0) to the end: the force on the
+  // moving sphere along its motion (N) and the largest on its neighbours (N).
+  std::vector<double> alongSeries, sideSeries;
 };
 
 double median(std::vector<double> v) {
@@ -96,12 +99,16 @@ std::vector<Vec3> cubicBed(const GridSpec& g) {
 // The moving sphere is ball 0; a bed (if any) follows at rest. `side`: the neighbour in open
 // water (with a bed the neighbours are the bed stones within 0.3 m). inflow > 0: a current (inlet
 // at x = 0, outlet at x = 3 m, free-slip lid) develops for 3 s over the bed with the sphere at rest
-// at `start` before it moves.
+// at `start` before it moves. stopTail > 0: after 1 s at rest, the sphere starts at once; it stops
+// at once at the end of its path and the fluid is followed for stopTail seconds more. maxRate: the
+// CFD's limit of |d eps / dt| (1/s).
 Figures run(double speed, double sigma, const Vec3& start, const Vec3& side, double distance,
-            const std::vector<Vec3>& bed, double inflow) {
+            const std::vector<Vec3>& bed, double inflow, double stopTail = 0.0,
+            double maxRate = 2.0) {
   const GridSpec g = flumeCells();
   cfd::CfdSettings s;  // walls all round, laminar, the flume's porosity limits (min 0.1, 2 1/s)
   s.gravity = Vec3::Zero();
+  s.maxPorosityRate = maxRate;
   if (inflow > 0.0) {
     s.boundary[cfd::XMin].type = cfd::BoundaryType::Inlet;
     s.boundary[cfd::XMax].type = cfd::BoundaryType::Outlet;
@@ -129,8 +136,13 @@ Figures run(double speed, double sigma, const Vec3& start, const Vec3& side, dou
   std::vector<double> along;
   const int steps = static_cast<int>(std::ceil(distance / speed / kInterval));
   const int settle = steps / 5;  // the first fifth (start of the motion) not counted
-  const int develop = inflow > 0.0 ? static_cast<int>(std::ceil(3.0 / kInterval)) : 0;
+  // Before the motion: 3 s for a current to develop; 1 s at rest before a start-stop, so that the
+  // porosity of the stones appearing in the fluid at the first step (and the CFD's rate limit
+  // of it) has settled before the sphere starts.
+  const double before = inflow > 0.0 ? 3.0 : (stopTail > 0.0 ? 1.0 : 0.0);
+  const int develop = static_cast<int>(std::ceil(before / kInterval));
   const int rest = static_cast<int>(std::ceil(1.0 / kInterval));
+  const int tail = static_cast<int>(std::ceil(stopTail / kInterval));
   std::vector<fluid::ParticleForce> out;
   // The largest -V grad p_d on the stone beside the path (open water) or on any bed stone within
   // 0.3 m of the moving sphere.
@@ -142,9 +154,9 @@ Figures run(double speed, double sigma, const Vec3& start, const Vec3& side, dou
         m = std::max(m, V * gradientAt(g, grad, centre[i]).norm());
     return m;
   };
-  for (int step = -develop; step <= steps; ++step) {
-    const bool moving = step >= 0;
-    centre[0] = start + vel * (std::max(step, 0) * kInterval);
+  for (int step = -develop; step <= steps + tail; ++step) {
+    const bool moving = step >= 0 && step <= steps;
+    centre[0] = start + vel * (std::clamp(step, 0, steps) * kInterval);
     velocity[0] = moving ? vel : Vec3::Zero();
     states[0].position = centre[0];
     states[0].velocity = velocity[0];
@@ -168,21 +180,24 @@ Figures run(double speed, double sigma, const Vec3& start, const Vec3& side, dou
                                     fluid::dragCoefficientOnGrid(g, states, out, fs.interpolation));
     }
     cfd.advance(kInterval);
-    if (!moving) {
+    const auto grad = cfd.pressureGradient();
+    double fieldMax = 0.0;
+    for (const auto& x : grad) fieldMax = std::max(fieldMax, x.norm());
+    if (step < 0) {
       if (step >= -rest) {
-        const auto grad = cfd.pressureGradient();
         f.restSideMax = std::max(f.restSideMax, neighbourMax(grad));
-        for (const auto& x : grad) f.restGradMax = std::max(f.restGradMax, x.norm());
+        f.restGradMax = std::max(f.restGradMax, fieldMax);
       }
       continue;
     }
-    if (step < settle) continue;
-    const auto grad = cfd.pressureGradient();
     const double a = -V * gradientAt(g, grad, centre[0]).dot(vel.normalized());
+    f.alongSeries.push_back(a);
+    f.sideSeries.push_back(neighbourMax(grad));
+    if (step < settle || !moving) continue;
     along.push_back(a);
     f.alongMax = std::max(f.alongMax, std::abs(a));
-    f.sideMax = std::max(f.sideMax, neighbourMax(grad));
-    for (const auto& x : grad) f.gradMax = std::max(f.gradMax, x.norm());
+    f.sideMax = std::max(f.sideMax, f.sideSeries.back());
+    f.gradMax = std::max(f.gradMax, fieldMax);
   }
   f.alongMedian = median(along);
   return f;
@@ -218,6 +233,57 @@ Figures potential(double speed, const Vec3& start, const Vec3& side, double dist
   return f;  // along: 0 by d'Alembert
 }
 
+// Start and stop: the sphere set in motion at once from rest (step 0), moved 0.4 m, stopped at
+// once, the fluid followed 0.5 s more; in still water, alone and on the bed, with the flume's
+// porosity rate limit (2 1/s) and without one (1e6 1/s). Printed: the largest force on the
+// sphere against its motion after the start and along it after the stop, the impulse of each
+// transient (the sum of force x interval over 0.25 s, less the steady motion's median force), and
+// the largest force on a neighbour after the stop. Reference (potential flow, Lamb 1932 sec.
+// 92): the fluid's momentum of a sphere in motion, the added mass C_a rho V v with C_a = 1/2,
+// given back at the stop and taken at the start; spread over one coupling interval that impulse is
+// a force of C_a rho V v / dt.
+void startStop(double speed, const std::vector<double>& sigmas, const Vec3& start, const Vec3& side,
+               const Vec3& bedStart, const std::vector<Vec3>& bed, std::FILE* series) {
+  const double V = M_PI / 6.0 * std::pow(kDiameter, 3), distance = 0.4, tail = 0.5, window = 0.25;
+  const double impulse = 0.5 * kRho * V * speed;
+  std::printf(
+      "start and stop at once (0 -> %.2f m/s, %.1f m, -> 0) in still water; added mass "
+      "(potential flow): impulse %.3f N s, over one interval %.1f N\n",
+      speed, distance, impulse, impulse / kInterval);
+  std::printf("%-30s %12s %12s %12s %12s %14s\n", "case", "start: max", "start: impulse",
+              "stop: max", "stop: impulse", "stop: beside");
+  std::printf("%-30s %12s %12s %12s %12s %14s\n", "", "against (N)", "(N s)", "along (N)", "(N s)",
+              "max |F| (N)");
+  const int moveSteps = static_cast<int>(std::ceil(distance / speed / kInterval));
+  const int w = static_cast<int>(std::ceil(window / kInterval));
+  for (int onBed = 0; onBed < 2; ++onBed)
+    for (double rate : {2.0, 1e6})
+      for (double sigma : sigmas) {
+        const Figures f = onBed ? run(speed, sigma, bedStart, side, distance, bed, 0.0, tail, rate)
+                                : run(speed, sigma, start, side, distance, {}, 0.0, tail, rate);
+        const auto& a = f.alongSeries;
+        double startMax = 0, startImp = 0, stopMax = 0, stopImp = 0, sideMax = 0;
+        for (int k = 0; k < w && k < moveSteps; ++k) {
+          startMax = std::max(startMax, -a[k]);
+          startImp += (a[k] - f.alongMedian) * kInterval;
+        }
+        for (int k = moveSteps + 1; k <= moveSteps + w && k < static_cast<int>(a.size()); ++k) {
+          stopMax = std::max(stopMax, a[k]);
+          stopImp += a[k] * kInterval;
+          sideMax = std::max(sideMax, f.sideSeries[k]);
+        }
+        char label[64];
+        std::snprintf(label, sizeof label, "%s, rate %s, sigma %.3f", onBed ? "bed" : "open",
+                      rate < 10 ? "2/s" : "none", sigma);
+        std::printf("%-30s %12.3f %12.4f %12.3f %12.4f %14.3f\n", label, startMax, startImp,
+                    stopMax, stopImp, sideMax);
+        if (series)
+          for (std::size_t k = 0; k < a.size(); ++k)
+            std::fprintf(series, "%s,%g,%g,%zu,%.5f,%.5f,%.5f\n", onBed ? "bed" : "open", rate,
+                         sigma, k, k * kInterval, a[k], f.sideSeries[k]);
+      }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -225,11 +291,34 @@ int main(int argc, char** argv) {
   double speed = 0.8;
   std::string sigmas = "0,0.05,0.109,0.15";
   double inflow = 1.0;
+  std::string cases = "steady,current,startstop";
+  app.add_option("--cases", cases,
+                 "which cases: steady (open water and bed), current, startstop (comma-separated)");
   app.add_option("--inflow", inflow, "m/s, bulk velocity of the current over the bed (third case)")
       ->check(CLI::Range(0.0, 3.0));
   app.add_option("--speed", speed, "m/s, the sphere's speed along x")->check(CLI::Range(0.01, 5.0));
   app.add_option("--sigma", sigmas, "m, smoothing lengths (comma-separated; 0 = none)");
+  std::string seriesFile;
+  app.add_option("--series", seriesFile,
+                 "CSV file for the start-stop case's force series (per coupling interval)");
   CLI11_PARSE(app, argc, argv);
+  auto wanted = [&](const std::string& name) {
+    std::stringstream c(cases);
+    for (std::string item; std::getline(c, item, ',');)
+      if (item == name) return true;
+    return false;
+  };
+  {
+    std::stringstream c(cases);
+    for (std::string item; std::getline(c, item, ',');)
+      if (item != "steady" && item != "current" && item != "startstop") {
+        std::fprintf(stderr,
+                     "bench_moving_stone: --cases item '%s', expected steady, current or "
+                     "startstop\n",
+                     item.c_str());
+        return 2;
+      }
+  }
   std::vector<double> list;
   std::stringstream in(sigmas);
   for (std::string item; std::getline(in, item, ',');) {
@@ -267,20 +356,22 @@ int main(int argc, char** argv) {
       "sphere D = %.3f m at %.2f m/s along x through still water, flume cells 0.10 x "
       "0.0735 x 0.065 m, coupling interval %.4f s; submerged weight %.1f N (2650 kg/m^3)\n",
       kDiameter, speed, kInterval, W);
-  std::printf("%-22s %14s %14s %16s %14s\n", "porosity", "moving: median", "moving: max",
-              "beside: max", "max |grad p|");
-  std::printf("%-22s %14s %14s %16s %14s\n", "", "along (N)", "|along| (N)", "|F| (N)", "(Pa/m)");
-  const Figures ref = potential(speed, start, side, distance);
-  std::printf("%-22s %14.3f %14.3f %16.3f %14.0f\n", "potential flow", 0.0, 0.0, ref.sideMax,
-              ref.gradMax);
-  for (double sigma : list) row(sigma, run(speed, sigma, start, side, distance, {}, 0.0), false);
-  std::printf(
-      "over a bed of %zu resting spheres (simple cubic, 3 layers, porosity 0.476), "
-      "sliding on the top layer between two rows:\n",
-      bed.size());
-  for (double sigma : list)
-    row(sigma, run(speed, sigma, bedStart, side, distance, bed, 0.0), false);
-  if (inflow > 0.0) {
+  if (wanted("steady")) {
+    std::printf("%-22s %14s %14s %16s %14s\n", "porosity", "moving: median", "moving: max",
+                "beside: max", "max |grad p|");
+    std::printf("%-22s %14s %14s %16s %14s\n", "", "along (N)", "|along| (N)", "|F| (N)", "(Pa/m)");
+    const Figures ref = potential(speed, start, side, distance);
+    std::printf("%-22s %14.3f %14.3f %16.3f %14.0f\n", "potential flow", 0.0, 0.0, ref.sideMax,
+                ref.gradMax);
+    for (double sigma : list) row(sigma, run(speed, sigma, start, side, distance, {}, 0.0), false);
+    std::printf(
+        "over a bed of %zu resting spheres (simple cubic, 3 layers, porosity 0.476), "
+        "sliding on the top layer between two rows:\n",
+        bed.size());
+    for (double sigma : list)
+      row(sigma, run(speed, sigma, bedStart, side, distance, bed, 0.0), false);
+  }
+  if (wanted("current") && inflow > 0.0) {
     std::printf(
         "the same bed in a current of %.2f m/s (bulk, inlet at x = 0), developed for 3 s "
         "with the sphere at rest in its groove; at rest = the last second before it "
@@ -291,6 +382,20 @@ int main(int argc, char** argv) {
                 "at rest: grad p");
     for (double sigma : list)
       row(sigma, run(speed, sigma, bedStart, side, distance, bed, inflow), true);
+  }
+  if (wanted("startstop")) {
+    std::FILE* out = nullptr;
+    if (!seriesFile.empty()) {
+      out = std::fopen(seriesFile.c_str(), "w");
+      if (!out) {
+        std::fprintf(stderr, "bench_moving_stone: --series %s: cannot write the file\n",
+                     seriesFile.c_str());
+        return 2;
+      }
+      std::fprintf(out, "case,max_rate_per_s,sigma_m,step,t_s,along_N,beside_N\n");
+    }
+    startStop(speed, list, start, side, bedStart, bed, out);
+    if (out) std::fclose(out);
   }
   return 0;
 }
