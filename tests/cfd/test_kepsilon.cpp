@@ -18,9 +18,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <vector>
 #include <sstream>
 #include <utility>
+#include <vector>
 
 #include "armorflow/cfd/CfdConfig.hpp"
 #include "armorflow/cfd/FlowSolver.hpp"
@@ -139,8 +139,8 @@ std::vector<double> referenceProfile(double ustar, const std::vector<double>& at
 }
 
 // Least-squares kappa = u* / (slope of u over ln y) of the points with lo <= y/h <= hi.
-double fitKappa(double ustar, const std::vector<double>& y, const std::vector<double>& u,
-                double lo, double hi) {
+double fitKappa(double ustar, const std::vector<double>& y, const std::vector<double>& u, double lo,
+                double hi) {
   double sx = 0, sy = 0, sxx = 0, sxy = 0;
   int n = 0;
   for (std::size_t j = 0; j < y.size(); ++j) {
@@ -201,13 +201,13 @@ const ChannelResult& channelResult() {
       const double ulog = c.ustar / 0.41 * std::log(y[j] / (kKs / 30));
       const double err = std::abs(u[j] - ulog) / ulog;
       c.maxLogLawErrorDepth = std::max(c.maxLogLawErrorDepth, err);
-      if (y[j] >= 0.05 * kH && y[j] <= 0.2 * kH)
-        c.maxLogLawError = std::max(c.maxLogLawError, err);
+      if (y[j] >= 0.05 * kH && y[j] <= 0.2 * kH) c.maxLogLawError = std::max(c.maxLogLawError, err);
       std::printf("  y/h %.3f u %.4f  log-law %.4f (%+.2f %%)  model reference %.4f  k %.5f\n",
                   y[j], u[j], ulog, 100 * (u[j] - ulog) / ulog, ref[j], k[g.index(i, j, 0)]);
     }
-    std::printf("  largest deviation from the log law: %.2f %% (0.05 < y/h < 0.2), %.2f %% (depth)\n",
-                100 * c.maxLogLawError, 100 * c.maxLogLawErrorDepth);
+    std::printf(
+        "  largest deviation from the log law: %.2f %% (0.05 < y/h < 0.2), %.2f %% (depth)\n",
+        100 * c.maxLogLawError, 100 * c.maxLogLawErrorDepth);
     return c;
   }();
   return r;
@@ -425,5 +425,43 @@ TEST(KEpsilon, ParticleDiameterDrivesPorousTermsAndIsCheckpointed) {
     const std::string m = e.what();
     EXPECT_NE(m.find("particleDiameter"), std::string::npos) << m;
     EXPECT_NE(m.find("cell (3, 2, 0)"), std::string::npos) << m;
+  }
+}
+
+// A one-cell-wide slot between two blocked boxes on the bed of a turbulent channel: its cells
+// are stagnant (closed below and at both sides, so no net flow enters) and receive turbulence only
+// by diffusion. Their smooth-wall treatment must keep nu_t at the wall law's value: with the
+// sublayer test by y* = C_mu^(1/4) k^(1/2) y_p / nu (docs/cfd.md, "Walls") a wall cell's nu_t =
+// C_mu k^2 / eps_p is at most max(kappa C_mu^(1/4) k^(1/2) y_p, C_mu^(1/2) 11^2 nu / 2). The
+// velocity's y+ (0 in the slot) took eps_p = 2 nu k / y_p^2 instead, nu_t = C_mu k y_p^2 / (2 nu):
+// 0.15 m^2/s in the slot, 390 times the channel's median (printed for comparison).
+TEST(KEpsilon, StagnantSlotBetweenBlockedCellsKeepsTheWallLawEddyViscosity) {
+  const GridSpec g = smallGrid();  // 40 x 12 cells of 0.05 x 0.02 m
+  CfdSettings s = roughChannel();
+  s.boundary[YMin].roughness = 0.01;
+  s.boxes = {{Vec3(1.0, 0.0, -1), Vec3(1.1, 0.08, 1)}, {Vec3(1.15, 0.0, -1), Vec3(1.25, 0.08, 1)}};
+  FlowSolver f(s, g);
+  f.setInletVelocity(0.5);
+  for (int n = 0; n < 400; ++n) f.advance(0.01);
+  const auto k = f.turbulentKineticEnergy(), e = f.turbulentDissipation();
+  const auto solid = f.solidMask();
+  const double cmu = 0.09, kappa = 0.41, nu = 1e-6, yp = 0.5 * 0.05;  // slot walls: x faces
+  std::vector<double> open;
+  for (std::size_t q = 0; q < k.size(); ++q)
+    if (!solid[q]) open.push_back(cmu * k[q] * k[q] / e[q]);
+  std::nth_element(open.begin(), open.begin() + static_cast<long>(open.size() / 2), open.end());
+  const double median = open[open.size() / 2];
+  for (int j = 0; j < 4; ++j) {  // the slot: i = 22, y in [0, 0.08)
+    const std::size_t q = g.index(22, j, 0);
+    ASSERT_FALSE(solid[q]);
+    ASSERT_TRUE(solid[g.index(21, j, 0)] && solid[g.index(23, j, 0)]);
+    const double nut = cmu * k[q] * k[q] / e[q];
+    const double bound = std::max(kappa * std::pow(cmu, 0.25) * std::sqrt(k[q]) * yp,
+                                  0.5 * std::sqrt(cmu) * 121 * nu);
+    std::printf(
+        "slot cell j = %d: k %.4g m^2/s^2, nu_t %.4g m^2/s (wall-law bound %.4g, channel "
+        "median %.4g)\n",
+        j, k[q], nut, bound, median);
+    EXPECT_LE(nut, 1.01 * bound) << "slot cell j = " << j;
   }
 }

@@ -86,8 +86,7 @@ struct FlowSolver::Impl {
   std::unique_ptr<TurbulenceModel> turb;
 
   // Face fields per component.
-  std::array<std::vector<double>, 3> u, uOld, F, epsF, epsFOld, aP, b, dco, src, srcBeta,
-      unitInlet;
+  std::array<std::vector<double>, 3> u, uOld, F, epsF, epsFOld, aP, b, dco, src, srcBeta, unitInlet;
   std::array<std::array<std::vector<double>, 6>, 3> nb;
   std::array<std::vector<std::uint8_t>, 3> ftype, solidInt;
   // Cell fields (Lc layout).
@@ -197,9 +196,8 @@ FlowSolver::Impl::Impl(const CfdSettings& s, const GridSpec& gr) : set(s), grid(
     ftype[static_cast<std::size_t>(d)].assign(sz, Fixed);
     solidInt[static_cast<std::size_t>(d)].assign(sz, 0);
   }
-  for (auto* v :
-       {&p, &eps, &epsOld, &epsTarget, &nuEff, &nut, &kTurb, &grainD, &partD, &Kres, &wallDist,
-        &strain})
+  for (auto* v : {&p, &eps, &epsOld, &epsTarget, &nuEff, &nut, &kTurb, &grainD, &partD, &Kres,
+                  &wallDist, &strain})
     v->assign(Lc.size, 0.0);
   if (keps) {
     for (auto* v : {&dissip, &kOld, &dissOld, &tAp, &tB, &prodK, &epsWall, &srcPk, &srcPe})
@@ -897,7 +895,12 @@ void FlowSolver::Impl::solveKEpsilon(double dt) {
             const double Ut = rel.norm();
             const double yp = 0.5 * h[ue];
             const double us = wallFrictionVelocity(Ut, yp, ks, nu, kap);
-            if (ks <= 0.0 && us * yp / nu < 11.0) {
+            // The viscous sublayer by y* = C_mu^(1/4) k^(1/2) y_p / nu (Launder & Spalding
+            // 1974; OpenFOAM's epsilonWallFunction), not by the velocity's y+: a stagnant cell
+            // (a pocket of the core) with turbulence diffused into it has y+ -> 0, and the
+            // sublayer's eps = 2 nu k / y_p^2 then made nu_t = C_mu k y_p^2 / (2 nu) ~ 1 m^2/s.
+            const double ystar = std::pow(cmu, 0.25) * std::sqrt(kq) * yp / nu;
+            if (ks <= 0.0 && ystar < 11.0) {
               ew = std::max(ew, 2.0 * nu * kq / (yp * yp));  // viscous sublayer: no production
             } else {
               const double tau = std::max(nu * Ut / yp, us * us);  // as the momentum wall law
