@@ -74,7 +74,11 @@ dem:
     wall: {kn: 1.0e8, ks: 1.0e8, mu: 5.5, beta_n: 0.4, beta_s: 0.4}
   porosity:
     method: exact
-    smoothing_length: 0.05
+    # Gaussian smoothing over one stone (sigma = Dn50, session 13; 0.05 m until then): with half a
+    # stone a stone that starts or slides changes a few cells' porosity at once, and a complete 1:1
+    # layer slid in a cascade at 1.4 m/s under the pressure pulses (10-26 kPa/m) of its moving
+    # stones; with one stone no layer of six (three per slope) slid (docs/flume.md, sessions 12-13).
+    smoothing_length: 0.109
   revetment:
     length: 2.5
     width: 1.47
@@ -92,6 +96,10 @@ dem:
     # high as the layer there (t cos(alpha) = 0.207 m) instead of thinning out in a wedge of single
     # stones on the flume floor.
     placement_candidates: 16
+    # Stones that rolled onto the flume floor during the build are put back into the layer's
+    # lowest gaps (session 11), so the layer is complete (the 1:1 had been two stones thick only
+    # at the toe, 16.5 % of its core bare from above; now about 7 %).
+    replace_loose_stones: true
     toe_wall_position: end_face
     toe_wall_height: 0.207
 
