@@ -19,6 +19,7 @@
 #include "armorflow/coupler/Conductor.hpp"
 #include "armorflow/coupling/RunSettings.hpp"
 #include "armorflow/wire/Curve.hpp"
+#include "armorflow/wire/LogLevelOption.hpp"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -44,11 +45,8 @@ int main(int argc, char** argv) {
   CLI::App app{"ArmorFlow: coupled DEM-CFD simulation of armor-stone revetments"};
   app.require_subcommand(1);
   std::string logLevel = "info";
-  app.add_option("--log-level", logLevel,
-                 "debug, info, warning or error, of the coupler and of the services it launches "
-                 "(debug: the CFD's outer iterations of every step)")
-      ->envname("ARMORFLOW_LOG_LEVEL")
-      ->check(CLI::IsMember({"debug", "info", "warning", "error"}));
+  armorflow::wire::addLogLevelOption(app, logLevel,
+                                     "of the coupler and of the services it launches");
   std::string configPath, outDir;
   std::vector<std::string> sets;
 

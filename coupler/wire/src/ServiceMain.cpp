@@ -10,6 +10,7 @@
 #include "armorflow/common/Endpoint.hpp"
 #include "armorflow/common/Error.hpp"
 #include "armorflow/common/Memory.hpp"
+#include "armorflow/wire/LogLevelOption.hpp"
 
 namespace armorflow::wire {
 namespace {
@@ -68,11 +69,7 @@ int serviceMain(int argc, char** argv, Role role, const std::string& name, Solve
                "connect)")
       ->envname("ARMORFLOW_ALLOW_PLAIN_REMOTE");
   std::string level = "info";
-  app.add_option("--log-level", level,
-                 "debug, info, warning or error (debug: the CFD's outer iterations of every "
-                 "step); a coupler that launches the service passes its own level")
-      ->envname("ARMORFLOW_LOG_LEVEL")
-      ->check(CLI::IsMember({"debug", "info", "warning", "error"}));
+  addLogLevelOption(app, level, "of this service (a coupler that launches it passes its own)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
