@@ -163,8 +163,18 @@ TEST(StableTimeStep, CourantAndViscousLimits) {
   v.viscosity = 10.0;  // nu = 1e-2 m^2/s: viscous limit 0.5 / (nu sum 1/h^2)
   FlowSolver g(v, grid3());
   EXPECT_NEAR(g.stableTimeStep(), 0.5 / (1e-2 * (400.0 + 2500.0 + 2500.0)), 1e-12);
-  f.setInletVelocity(0.0);  // flow stopped: bounded by maxTimeStep
+  // What sets it (stableTimeStepLimit, logged by the CFD service when its sub-steps grow).
+  const auto li = f.stableTimeStepLimit();
+  EXPECT_EQ(li.by, "inlet");
+  EXPECT_EQ(li.dt, f.stableTimeStep());
+  EXPECT_NEAR(li.value, 2 / 0.05 + 2 / 0.02 + 2 / 0.02, 1e-9);
+  const auto lv = g.stableTimeStepLimit();
+  EXPECT_EQ(lv.by, "viscous");
+  EXPECT_NEAR(lv.value, 1e-2, 1e-15);  // nu_eff, m^2/s
+  EXPECT_EQ(lv.cell[0], -1);           // uniform nu_eff: no cell sets it
+  f.setInletVelocity(0.0);             // flow stopped: bounded by maxTimeStep
   EXPECT_LE(f.stableTimeStep(), s.maxTimeStep);
+  EXPECT_EQ(f.stableTimeStepLimit().by, "max");
 }
 
 TEST(NumericalErrors, NameFieldCellAndTime) {

@@ -145,6 +145,23 @@ void CfdService::step(double target, AdvanceReply& r) {
   if (span <= 0) return;
   const double stable = solver_->stableTimeStep();
   const long n = std::max(1L, static_cast<long>(std::ceil(span / stable - 1e-9)));
+  if (n > mostSubSteps_) {  // what slows the CFD, said once per new largest count
+    mostSubSteps_ = n;
+    const auto lim = solver_->stableTimeStepLimit();
+    fmt m;
+    m << "t = " << solver_->time() << " s: " << n << " sub-steps per coupling step of " << span
+      << " s (the most so far): stable step " << lim.dt << " s, set by the " << lim.by << " limit";
+    if (lim.cell[0] >= 0) {
+      const auto& g = setup_.grid;
+      m << " at cell (" << lim.cell[0] << ", " << lim.cell[1] << ", " << lim.cell[2]
+        << "), centre (" << g.origin.x() + (lim.cell[0] + 0.5) * g.spacing.x() << ", "
+        << g.origin.y() + (lim.cell[1] + 0.5) * g.spacing.y() << ", "
+        << g.origin.z() + (lim.cell[2] + 0.5) * g.spacing.z() << ") m, "
+        << (lim.by == "viscous" ? "nu_eff " : "sum |u|/h ") << lim.value
+        << (lim.by == "viscous" ? " m^2/s" : " 1/s");
+    }
+    log().info(m);
+  }
   for (long i = 0; i < n; ++i) {
     const auto rep = solver_->advance(span / static_cast<double>(n));
     r.iterations += static_cast<std::uint32_t>(rep.outerIterations);

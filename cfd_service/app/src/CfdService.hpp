@@ -40,6 +40,7 @@ class CfdService : public wire::SolverHandler {
   // The particles as the pre-flow holds them (velocities zero): their drag's reaction on the
   // fluid while the flow develops (ForceSettings::heldBedDrag).
   std::optional<wire::ParticleData> held_;
+  long mostSubSteps_ = 1;  // the most CFD sub-steps per Advance so far (logged when it grows)
 };
 
 }  // namespace armorflow::cfd_service

@@ -1641,10 +1641,13 @@ FlowSolver::FlowSolver(const CfdSettings& s, const GridSpec& g)
     : impl_(std::make_unique<Impl>(s, g)) {}
 FlowSolver::~FlowSolver() = default;
 
-double FlowSolver::stableTimeStep() const {
+double FlowSolver::stableTimeStep() const { return stableTimeStepLimit().dt; }
+
+FlowSolver::StepLimit FlowSolver::stableTimeStepLimit() const {
   const Impl& m = *impl_;
   const auto& n = m.grid.counts;
-  double rate = 0.0;
+  double rate = 0.0, nuMax = m.nu;
+  std::array<int, 3> fastest{-1, -1, -1}, viscous{-1, -1, -1};
   for (int k = 0; k < n[2]; ++k)
     for (int j = 0; j < n[1]; ++j)
       for (int i = 0; i < n[0]; ++i) {
@@ -1657,20 +1660,32 @@ double FlowSolver::stableTimeStep() const {
                        std::abs(m.u[ud][static_cast<std::size_t>(f + m.Lf[ud].s[ud])]));
           r += a / m.h[ud];
         }
-        rate = std::max(rate, r);
+        if (r > rate) {
+          rate = r;
+          fastest = {i, j, k};
+        }
+        const double nuCell = m.nuEff[static_cast<std::size_t>(m.Lc.idx(i, j, k))];
+        if (nuCell > nuMax) {
+          nuMax = nuCell;
+          viscous = {i, j, k};
+        }
       }
   double inletRate = 0.0;
   for (int d = 0; d < m.ndim; ++d) inletRate += std::abs(m.Uin) / m.h[static_cast<std::size_t>(d)];
-  rate = std::max(rate, inletRate);
-  double dt = m.set.maxTimeStep;
-  if (rate > 0.0) dt = std::min(dt, m.set.courant / rate);
-  double nuMax = m.nu;
-  for (double v : m.nuEff) nuMax = std::max(nuMax, v);
+  StepLimit lim{m.set.maxTimeStep, "max", {-1, -1, -1}, 0.0};
+  const double r = std::max(rate, inletRate);
+  if (r > 0.0 && m.set.courant / r < lim.dt) {
+    if (inletRate >= rate)
+      lim = {m.set.courant / r, "inlet", {-1, -1, -1}, inletRate};
+    else
+      lim = {m.set.courant / r, "courant", fastest, rate};
+  }
   double invh2 = 0.0;
   for (int d = 0; d < m.ndim; ++d)
     invh2 += 1.0 / (m.h[static_cast<std::size_t>(d)] * m.h[static_cast<std::size_t>(d)]);
-  dt = std::min(dt, m.set.viscousNumber / (nuMax * invh2));
-  return dt;
+  const double dtVisc = m.set.viscousNumber / (nuMax * invh2);
+  if (dtVisc < lim.dt) lim = {dtVisc, "viscous", viscous, nuMax};
+  return lim;
 }
 
 void FlowSolver::setInletVelocity(double U) {

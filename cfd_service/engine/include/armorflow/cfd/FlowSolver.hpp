@@ -5,6 +5,7 @@
 // boundary conditions. Velocities are interstitial (the paper's v; superficial = eps v), pressure
 // is the dynamic pressure p_d = p - rho g.x (Pa), all cell-centred exports are ordered like
 // GridSpec::index (i + nx (j + ny k)).
+#include <array>
 #include <cstdint>
 #include <iosfwd>
 #include <memory>
@@ -54,6 +55,17 @@ class FlowSolver {
 
   // s: min of the Courant limit (settings.courant) and the viscous limit, <= maxTimeStep.
   double stableTimeStep() const;
+  // What sets stableTimeStep(): the step, the limit ("courant", "inlet": the Courant limit at the
+  // inlet's bulk speed, "viscous", "max": maxTimeStep), the cell that sets it (the fastest cell
+  // or the one of the largest nu_eff; {-1, -1, -1} for "inlet", "max" and a uniform nu_eff) and
+  // that cell's value (sum |u_d|/h_d in 1/s, or nu_eff in m^2/s).
+  struct StepLimit {
+    double dt = 0.0;
+    std::string by;
+    std::array<int, 3> cell{-1, -1, -1};
+    double value = 0.0;
+  };
+  StepLimit stableTimeStepLimit() const;
   // m/s, bulk velocity of every Inlet face (flow schedule; 0 = flow stopped).
   void setInletVelocity(double U);
   double inletVelocity() const;
@@ -97,8 +109,8 @@ class FlowSolver {
   std::vector<double> eddyViscosity() const;           // m^2/s, nu_t of the last update
   std::vector<std::uint8_t> solidMask() const;         // 1 = blocked cell
 
-  Vec3 velocityAt(const Vec3& x) const;    // m/s
-  double pressureAt(const Vec3& x) const;  // Pa
+  Vec3 velocityAt(const Vec3& x) const;                  // m/s
+  double pressureAt(const Vec3& x) const;                // Pa
   double turbulentKineticEnergyAt(const Vec3& x) const;  // m^2/s^2, trilinear on cell centres
   // True when the turbulence model gives k (every model but laminar): probes then carry it.
   bool hasTurbulentKineticEnergy() const;
