@@ -24,11 +24,11 @@
 // motion adds to the loads the flow already makes.
 //
 //   bench_moving_stone [--speed 0.8] [--sigma 0,0.05,0.109,0.15] [--inflow 1.0]
+//                      [--cases steady,current,startstop] [--series FILE.csv]
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -289,51 +289,26 @@ void startStop(double speed, const std::vector<double>& sigmas, const Vec3& star
 int main(int argc, char** argv) {
   CLI::App app{"pressure force of a stone moving through still water, per porosity smoothing"};
   double speed = 0.8;
-  std::string sigmas = "0,0.05,0.109,0.15";
+  std::vector<double> list{0.0, 0.05, 0.109, 0.15};
   double inflow = 1.0;
-  std::string cases = "steady,current,startstop";
+  std::vector<std::string> cases{"steady", "current", "startstop"};
   app.add_option("--cases", cases,
-                 "which cases: steady (open water and bed), current, startstop (comma-separated)");
+                 "which cases: steady (open water and bed), current, startstop (comma-separated)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"steady", "current", "startstop"}));
   app.add_option("--inflow", inflow, "m/s, bulk velocity of the current over the bed (third case)")
       ->check(CLI::Range(0.0, 3.0));
   app.add_option("--speed", speed, "m/s, the sphere's speed along x")->check(CLI::Range(0.01, 5.0));
-  app.add_option("--sigma", sigmas, "m, smoothing lengths (comma-separated; 0 = none)");
+  app.add_option("--sigma", list, "m, smoothing lengths (comma-separated; 0 = none)")
+      ->delimiter(',')
+      ->check(CLI::Range(0.0, 10.0));  // as dem.porosity.smoothing_length
   std::string seriesFile;
   app.add_option("--series", seriesFile,
                  "CSV file for the start-stop case's force series (per coupling interval)");
   CLI11_PARSE(app, argc, argv);
   auto wanted = [&](const std::string& name) {
-    std::stringstream c(cases);
-    for (std::string item; std::getline(c, item, ',');)
-      if (item == name) return true;
-    return false;
+    return std::find(cases.begin(), cases.end(), name) != cases.end();
   };
-  {
-    std::stringstream c(cases);
-    for (std::string item; std::getline(c, item, ',');)
-      if (item != "steady" && item != "current" && item != "startstop") {
-        std::fprintf(stderr,
-                     "bench_moving_stone: --cases item '%s', expected steady, current or "
-                     "startstop\n",
-                     item.c_str());
-        return 2;
-      }
-  }
-  std::vector<double> list;
-  std::stringstream in(sigmas);
-  for (std::string item; std::getline(in, item, ',');) {
-    try {
-      list.push_back(std::stod(item));
-    } catch (const std::exception&) {
-      std::fprintf(stderr, "bench_moving_stone: --sigma item '%s' is not a number (expected m)\n",
-                   item.c_str());
-      return 2;
-    }
-    if (!(list.back() >= 0.0)) {
-      std::fprintf(stderr, "bench_moving_stone: --sigma %g, expected >= 0 m\n", list.back());
-      return 2;
-    }
-  }
   // Path along x at mid-depth, off the cell centres; the stone at rest beside it 1.2 D across.
   const Vec3 start(0.8, 0.41, 0.37), side(1.5, 0.41 + 1.2 * kDiameter, 0.37);
   const double distance = 1.4;  // m
