@@ -280,7 +280,7 @@ void startStop(double speed, const std::vector<double>& sigmas, const Vec3& star
         if (series)
           for (std::size_t k = 0; k < a.size(); ++k)
             std::fprintf(series, "%s,%g,%g,%zu,%.5f,%.5f,%.5f\n", onBed ? "bed" : "open", rate,
-                         sigma, k, k * kInterval, a[k], f.sideSeries[k]);
+                         sigma, k, static_cast<double>(k) * kInterval, a[k], f.sideSeries[k]);
       }
 }
 
