@@ -15,3 +15,5 @@ armorflow_add_test(NAME test_cfd_turbulence SOURCES test_turbulence.cpp LIBS arm
                    LABELS physics)
 armorflow_add_test(NAME test_cfd_kepsilon SOURCES test_kepsilon.cpp LIBS armorflow::cfd
                    LABELS physics)
+armorflow_add_test(NAME test_cfd_outlet SOURCES test_outlet.cpp LIBS armorflow::cfd
+                   LABELS physics)

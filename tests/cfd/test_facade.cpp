@@ -203,7 +203,8 @@ TEST(Config, DefaultsValidAndBadValuesNamed) {
   config::Schema schema;
   declareCfdConfig(schema);
   const auto good = config::Document::fromString(
-      "boundary:\n  xmin: {type: inlet}\n  xmax: {type: outlet, pressure: 0}\n"
+      "boundary:\n  xmin: {type: inlet}\n  xmax: {type: outlet, pressure: 0, backflow: "
+      "zero-gradient}\n"
       "  ymax: {type: free-slip}\ninlet: {velocity: 1.2, profile: log, profileAxis: y, "
       "roughness: 0.25}\nprobes:\n  - {name: '030-080', position: [1.0, 0.3, 0.8]}\n"
       "obstacles:\n  prisms:\n    - {xMin: 0, xMax: 4, yz: [0, 0, 1.3, 0, 0, 1.3]}\n"
@@ -212,6 +213,9 @@ TEST(Config, DefaultsValidAndBadValuesNamed) {
   config::validateOrThrow(good, schema);
   const CfdSettings s = readCfdSettings(config::Config(good, schema));
   EXPECT_EQ(s.boundary[XMin].type, BoundaryType::Inlet);
+  EXPECT_FALSE(s.boundary[XMax].backflowTotalPressure);
+  EXPECT_TRUE(s.boundary[YMax].backflowTotalPressure);  // the default
+  EXPECT_DOUBLE_EQ(s.speedLimit, 10.0);
   EXPECT_EQ(s.inlet.profile, InletProfile::LogLaw);
   EXPECT_EQ(s.inlet.profileAxis, 1);
   EXPECT_DOUBLE_EQ(s.density, 1000.0);
@@ -226,7 +230,7 @@ TEST(Config, DefaultsValidAndBadValuesNamed) {
 
   const auto bad = config::Document::fromString(
       "scheme: {convection: quik}\nsolver: {pressure: gamg}\nfluid: {density: -1}\n"
-      "porosity: {min: 2}\n",
+      "porosity: {min: 2}\nboundary: {xmax: {backflow: reflect}}\nspeedLimit: -1\n",
       "bad.yaml");
   try {
     config::validateOrThrow(bad, schema);
@@ -235,7 +239,8 @@ TEST(Config, DefaultsValidAndBadValuesNamed) {
     const std::string m = e.what();
     EXPECT_EQ(e.code(), ExitCode::Config);
     for (const char* k :
-         {"scheme.convection", "quick", "solver.pressure", "mgcg", "fluid.density", "porosity.min"})
+         {"scheme.convection", "quick", "solver.pressure", "mgcg", "fluid.density", "porosity.min",
+          "boundary.xmax.backflow", "reflect", "total-pressure", "speedLimit"})
       EXPECT_NE(m.find(k), std::string::npos) << k << " missing in: " << m;
   }
   const auto cross = config::Document::fromString(

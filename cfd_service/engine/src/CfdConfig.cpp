@@ -48,6 +48,10 @@ void declareCfdConfig(config::Schema& s) {
     s.number(b + ".pressure", 0.0, -1e9, 1e9, "Pa", "dynamic pressure p_d of an outlet");
     s.number(b + ".roughness", 0.0, 0.0, 10.0, "m",
              "equivalent sand roughness ks of a wall (wall functions; typically 2-3 D50)");
+    s.choice(b + ".backflow", "total-pressure", {"total-pressure", "zero-gradient"},
+             "inflow through an outlet: total-pressure (p_face = p - rho u_n^2/2 on inflowing "
+             "faces, bounds a recirculation reaching the outlet) or zero-gradient (plain fixed "
+             "pressure)");
   }
   s.number("inlet.velocity", 0.0, -100.0, 100.0, "m/s",
            "initial bulk inlet velocity (the flow schedule sets it at run time; 0 = stopped)");
@@ -87,6 +91,9 @@ void declareCfdConfig(config::Schema& s) {
            "normalised residual ending the outer iterations of a time step");
   s.number("divergenceLimit", 1e8, 10.0, 1e300, "-",
            "residual growth (over the best so far) treated as divergence (numerical error)");
+  s.number("speedLimit", 10.0, 0.0, 1e12, "-",
+           "a face velocity above this factor x the reference speed (largest |inlet bulk "
+           "velocity| so far, wall speeds) is a numerical error naming cell and time; 0 = off");
   s.number("timeStep.courant", 0.5, 1e-3, 100.0, "-", "Courant number of stableTimeStep()");
   s.number("timeStep.viscousNumber", 0.5, 1e-3, 1e6, "-",
            "viscous number nu dt sum(1/h^2) of stableTimeStep()");
@@ -163,6 +170,7 @@ CfdSettings readCfdSettings(const config::Config& c) {
     bc.wallVelocity = toVec(c.vector3(b + ".velocity"));
     bc.pressure = c.number(b + ".pressure");
     bc.roughness = c.number(b + ".roughness");
+    bc.backflowTotalPressure = c.string(b + ".backflow") == "total-pressure";
   }
   s.inlet.bulkVelocity = c.number("inlet.velocity");
   const std::string prof = c.string("inlet.profile");
@@ -199,6 +207,7 @@ CfdSettings readCfdSettings(const config::Config& c) {
   s.transientMaxOuter = static_cast<int>(c.integer("transient.maxOuterIterations"));
   s.transientTolerance = c.number("transient.tolerance");
   s.divergenceLimit = c.number("divergenceLimit");
+  s.speedLimit = c.number("speedLimit");
   s.courant = c.number("timeStep.courant");
   s.viscousNumber = c.number("timeStep.viscousNumber");
   s.maxTimeStep = c.number("timeStep.max");

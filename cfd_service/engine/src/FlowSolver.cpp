@@ -87,6 +87,9 @@ struct FlowSolver::Impl {
 
   // Face fields per component.
   std::array<std::vector<double>, 3> u, uOld, F, epsF, epsFOld, aP, b, dco, src, srcBeta, unitInlet;
+  // Outlet faces: d(outward velocity)/d(its value without the total-pressure drop), < 1 on
+  // faces taking inflow with backflowTotalPressure (the linearised quadratic), else 1.
+  std::array<std::vector<double>, 3> outletGain;
   std::array<std::array<std::vector<double>, 6>, 3> nb;
   std::array<std::vector<std::uint8_t>, 3> ftype, solidInt;
   // Cell fields (Lc layout).
@@ -106,6 +109,7 @@ struct FlowSolver::Impl {
   std::vector<double> pc;
 
   double simTime = 0.0, lastDt = 0.0, Uin = 0.0, delta = 1.0;
+  double uinMax = 0.0;  // m/s, the largest |Uin| so far (reference of the speed limit)
   bool hasOutlet = false;
   long clamped = 0;
   Vec3 applied{0, 0, 0}, dropped{0, 0, 0};
@@ -147,6 +151,7 @@ struct FlowSolver::Impl {
   };
   IterStats iterate(double alphaU, double alphaP, double dt);
   void checkFinite(const char* what) const;
+  void checkSpeed(const char* what) const;
   [[noreturn]] void numericalFailure(const std::string& field, int i, int j, int k,
                                      const std::string& what) const;
   double maxDivergence() const;
@@ -192,6 +197,7 @@ FlowSolver::Impl::Impl(const CfdSettings& s, const GridSpec& gr) : set(s), grid(
     for (auto* v : {&u[d], &uOld[d], &F[d], &epsF[d], &epsFOld[d], &aP[d], &b[d], &dco[d], &src[d],
                     &srcBeta[d], &unitInlet[d]})
       v->assign(sz, 0.0);
+    outletGain[static_cast<std::size_t>(d)].assign(sz, 1.0);
     for (auto& a : nb[static_cast<std::size_t>(d)]) a.assign(sz, 0.0);
     ftype[static_cast<std::size_t>(d)].assign(sz, Fixed);
     solidInt[static_cast<std::size_t>(d)].assign(sz, 0);
@@ -1254,9 +1260,21 @@ void FlowSolver::Impl::setOutletVelocities() {
                                                           (side == 0 ? 1 : -1) * Lc.s[ud]);
               const double dpi = side == 0 ? p[cNext] - p[cIn] : p[cIn] - p[cNext];
               const double uhat = u[ud][fi] + epsF[ud][fi] * A[ud] * dpi / (rho * aP[ud][fi]);
-              const double pb = set.boundary[static_cast<std::size_t>(2 * d + side)].pressure;
-              const double dpb = side == 0 ? p[cIn] - pb : pb - p[cIn];
-              u[ud][f] = uhat - 2.0 * epsF[ud][f] * A[ud] * dpb / (rho * aP[ud][fi]);
+              const auto& bc = set.boundary[static_cast<std::size_t>(2 * d + side)];
+              const double dpb = side == 0 ? p[cIn] - bc.pressure : bc.pressure - p[cIn];
+              const double un = uhat - 2.0 * epsF[ud][f] * A[ud] * dpb / (rho * aP[ud][fi]);
+              // Outward velocity w; inflow (w < 0) with a total pressure: the face pressure is
+              // p_b - rho w^2 / 2, so w = w0 + g w^2 with g = eps A / a_P, solved exactly
+              // (w = 2 w0 / (1 + sqrt(1 - 4 g w0)), the root that tends to w0 as g -> 0).
+              const double w0 = side == 1 ? un : -un;
+              double w = w0, gain = 1.0;
+              if (w0 < 0.0 && bc.backflowTotalPressure) {
+                const double g = epsF[ud][f] * A[ud] / aP[ud][fi];
+                w = 2.0 * w0 / (1.0 + std::sqrt(1.0 - 4.0 * g * w0));
+                gain = 1.0 / (1.0 - 2.0 * g * w);
+              }
+              outletGain[ud][f] = gain;
+              u[ud][f] = side == 1 ? w : -w;
             } else if (t == Outflow) {
               const double ui = u[ud][static_cast<std::size_t>(static_cast<long>(f) + inward)];
               u[ud][f] = ui;
@@ -1321,7 +1339,7 @@ double FlowSolver::Impl::buildPressure(double dt, double& contNorm) {
           dn = std::max(dn, A[ud] / aP[ud][static_cast<std::size_t>(g)]);
       }
       if (dn == 0.0) dn = h[ud] / (2.0 * nu);  // no interior neighbour: viscous estimate A/a
-      dco[ud][f] = 2.0 * epsF[ud][f] * dn;
+      dco[ud][f] = 2.0 * epsF[ud][f] * dn * outletGain[ud][f];
     }
   }
   ps.singular = !hasOutlet;
@@ -1519,6 +1537,35 @@ void FlowSolver::Impl::checkFinite(const char* what) const {
   if (keps && turbInit) checkTurbulence(what);
 }
 
+// A finite runaway (e.g. a backflow through an outlet feeding itself) is caught by a bound on the
+// face velocities: speedLimit x the reference speed (largest |inlet bulk velocity| so far, the wall
+// speeds); nothing is checked before there is a reference speed.
+void FlowSolver::Impl::checkSpeed(const char* what) const {
+  static const char* names[3] = {"velocity-x", "velocity-y", "velocity-z"};
+  double ref = uinMax;
+  for (const auto& bc : set.boundary) ref = std::max(ref, bc.wallVelocity.norm());
+  if (!(set.speedLimit > 0.0) || !(ref > 0.0)) return;
+  const double lim = set.speedLimit * ref;
+  for (int d = 0; d < ndim; ++d) {
+    const auto ud = static_cast<std::size_t>(d);
+    const Layout& L = Lf[ud];
+    for (int k = 0; k < L.n[2]; ++k)
+      for (int j = 0; j < L.n[1]; ++j)
+        for (int i = 0; i < L.n[0]; ++i) {
+          const double v = u[ud][static_cast<std::size_t>(L.idx(i, j, k))];
+          if (std::abs(v) > lim) {
+            std::array<int, 3> c{i, j, k};
+            c[ud] = std::min(c[ud], grid.counts[ud] - 1);
+            numericalFailure(names[d], c[0], c[1], c[2],
+                             fmt() << "face velocity " << v << " m/s beyond cfd.speedLimit "
+                                   << set.speedLimit << " x the reference speed " << ref
+                                   << " m/s (largest inlet bulk velocity so far, wall speeds) "
+                                   << what);
+          }
+        }
+  }
+}
+
 FlowSolver::Impl::IterStats FlowSolver::Impl::iterate(double alphaU, double alphaP, double dt) {
   IterStats st;
   updateTurbulence(dt);
@@ -1692,6 +1739,7 @@ void FlowSolver::setInletVelocity(double U) {
   if (!std::isfinite(U))
     throw numericalError(fmt() << "setInletVelocity: U = " << U << " m/s is not finite");
   impl_->Uin = U;
+  impl_->uinMax = std::max(impl_->uinMax, std::abs(U));
   impl_->applyBoundaryValues();
   impl_->fluxes();
 }
@@ -1850,6 +1898,7 @@ StepReport FlowSolver::advance(double dt) {
   }
   m.checkFinite("after time step");
   m.simTime += dt;
+  m.checkSpeed("after time step");
   rep.time = m.simTime;
   m.lastMaxDiv = m.maxDivergence();
   if (m.recordHistory && !m.set.probes.empty()) {
@@ -1896,6 +1945,7 @@ SteadyReport FlowSolver::solveSteady(int maxIter, double tol) {
     }
   }
   m.checkFinite("after steady solve");
+  m.checkSpeed("after steady solve");
   m.lastMaxDiv = m.maxDivergence();
   rep.wallSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (m.recordHistory && !m.set.probes.empty()) {

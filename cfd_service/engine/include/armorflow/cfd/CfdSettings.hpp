@@ -27,6 +27,11 @@ struct BoundarySpec {
   Vec3 wallVelocity{0.0, 0.0, 0.0};  // m/s, tangential velocity of a moving wall
   double pressure = 0.0;             // Pa, dynamic pressure p_d of an Outlet
   double roughness = 0.0;            // m, equivalent sand roughness ks (wall functions)
+  // Inflow through an Outlet (backflow): true = the outlet pressure is a total pressure for the
+  // inflowing faces, p_face = p - rho u_n^2 / 2 (fluid drawn in from rest; OpenFOAM's totalPressure
+  // with pressureInletOutletVelocity), which bounds the inflow; false = the plain fixed pressure
+  // with zero-gradient velocity, through which a recirculation reaching the outlet can run away.
+  bool backflowTotalPressure = true;
 };
 
 // Face order: 0 x-, 1 x+, 2 y-, 3 y+, 4 z-, 5 z+.
@@ -54,8 +59,8 @@ struct ObstacleBox {
 // (y, z) = (0, 0), the wall-bottom corner, linearly from 0 to 1, as the DEM revetment builder's
 // ramps (docs/revetment.md), so the flow section narrows and widens along the reach.
 struct ObstaclePrism {
-  double xMin = 0.0, xMax = 0.0;              // m
-  std::array<std::array<double, 2>, 3> yz{};  // m, the three corners (y, z)
+  double xMin = 0.0, xMax = 0.0;                    // m
+  std::array<std::array<double, 2>, 3> yz{};        // m, the three corners (y, z)
   double rampUpstream = 0.0, rampDownstream = 0.0;  // m
   // Section scale at x: 0 outside [xMin, xMax], rising/falling linearly over the ramps, else 1.
   double scaleAt(double x) const {
@@ -101,9 +106,12 @@ struct CfdSettings {
   int transientMaxOuter = 30;        // outer iterations per time step
   double transientTolerance = 1e-5;  // normalised residual ending the outer loop
   double divergenceLimit = 1e8;      // residual growth factor treated as divergence
-  double courant = 0.5;              // - for stableTimeStep()
-  double viscousNumber = 0.5;        // - nu dt sum(1/h^2) limit for stableTimeStep()
-  double maxTimeStep = 1.0;          // s, upper bound of stableTimeStep()
+  // A face velocity above speedLimit x the reference speed (the largest |inlet bulk velocity| so
+  // far, the wall speeds) is a numerical error; 0 = no check (or no reference speed yet).
+  double speedLimit = 10.0;
+  double courant = 0.5;        // - for stableTimeStep()
+  double viscousNumber = 0.5;  // - nu dt sum(1/h^2) limit for stableTimeStep()
+  double maxTimeStep = 1.0;    // s, upper bound of stableTimeStep()
 
   // Porosity safety.
   double minPorosity = 0.1;  // - values below are clamped (counted warning)
