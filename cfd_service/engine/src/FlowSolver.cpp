@@ -152,6 +152,8 @@ struct FlowSolver::Impl {
   IterStats iterate(double alphaU, double alphaP, double dt);
   void checkFinite(const char* what) const;
   void checkSpeed(const char* what) const;
+  template <class Bad, class What>
+  void failOnFace(Bad bad, What what) const;
   [[noreturn]] void numericalFailure(const std::string& field, int i, int j, int k,
                                      const std::string& what) const;
   double maxDivergence() const;
@@ -1511,7 +1513,10 @@ void FlowSolver::Impl::distributeSource() {
                              << ") at t = " << simTime << " s");
 }
 
-void FlowSolver::Impl::checkFinite(const char* what) const {
+// The first face velocity v with bad(v): throws the numerical error what(v) naming its component
+// ("velocity-x", ...) and cell (the face's index clamped to the cells).
+template <class Bad, class What>
+void FlowSolver::Impl::failOnFace(Bad bad, What what) const {
   static const char* names[3] = {"velocity-x", "velocity-y", "velocity-z"};
   for (int d = 0; d < ndim; ++d) {
     const auto ud = static_cast<std::size_t>(d);
@@ -1520,14 +1525,19 @@ void FlowSolver::Impl::checkFinite(const char* what) const {
       for (int j = 0; j < L.n[1]; ++j)
         for (int i = 0; i < L.n[0]; ++i) {
           const double v = u[ud][static_cast<std::size_t>(L.idx(i, j, k))];
-          if (!std::isfinite(v)) {
+          if (bad(v)) {
             std::array<int, 3> c{i, j, k};
             c[ud] = std::min(c[ud], grid.counts[ud] - 1);
-            numericalFailure(names[d], c[0], c[1], c[2],
-                             fmt() << "non-finite value (" << v << ") " << what);
+            numericalFailure(names[d], c[0], c[1], c[2], what(v));
           }
         }
   }
+}
+
+void FlowSolver::Impl::checkFinite(const char* what) const {
+  failOnFace(
+      [](double v) { return !std::isfinite(v); },
+      [&](double v) { return std::string(fmt() << "non-finite value (" << v << ") " << what); });
   const auto& n = grid.counts;
   for (int k = 0; k < n[2]; ++k)
     for (int j = 0; j < n[1]; ++j)
@@ -1541,29 +1551,17 @@ void FlowSolver::Impl::checkFinite(const char* what) const {
 // face velocities: speedLimit x the reference speed (largest |inlet bulk velocity| so far, the wall
 // speeds); nothing is checked before there is a reference speed.
 void FlowSolver::Impl::checkSpeed(const char* what) const {
-  static const char* names[3] = {"velocity-x", "velocity-y", "velocity-z"};
   double ref = uinMax;
   for (const auto& bc : set.boundary) ref = std::max(ref, bc.wallVelocity.norm());
   if (!(set.speedLimit > 0.0) || !(ref > 0.0)) return;
   const double lim = set.speedLimit * ref;
-  for (int d = 0; d < ndim; ++d) {
-    const auto ud = static_cast<std::size_t>(d);
-    const Layout& L = Lf[ud];
-    for (int k = 0; k < L.n[2]; ++k)
-      for (int j = 0; j < L.n[1]; ++j)
-        for (int i = 0; i < L.n[0]; ++i) {
-          const double v = u[ud][static_cast<std::size_t>(L.idx(i, j, k))];
-          if (std::abs(v) > lim) {
-            std::array<int, 3> c{i, j, k};
-            c[ud] = std::min(c[ud], grid.counts[ud] - 1);
-            numericalFailure(names[d], c[0], c[1], c[2],
-                             fmt() << "face velocity " << v << " m/s beyond cfd.speedLimit "
-                                   << set.speedLimit << " x the reference speed " << ref
-                                   << " m/s (largest inlet bulk velocity so far, wall speeds) "
-                                   << what);
-          }
-        }
-  }
+  failOnFace([lim](double v) { return std::abs(v) > lim; },
+             [&](double v) {
+               return std::string(fmt() << "face velocity " << v << " m/s beyond cfd.speedLimit "
+                                        << set.speedLimit << " x the reference speed " << ref
+                                        << " m/s (largest inlet bulk velocity so far, wall speeds) "
+                                        << what);
+             });
 }
 
 FlowSolver::Impl::IterStats FlowSolver::Impl::iterate(double alphaU, double alphaP, double dt) {
