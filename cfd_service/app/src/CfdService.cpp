@@ -152,11 +152,9 @@ void CfdService::step(double target, AdvanceReply& r) {
     m << "t = " << solver_->time() << " s: " << n << " sub-steps per coupling step of " << span
       << " s (the most so far): stable step " << lim.dt << " s, set by the " << lim.by << " limit";
     if (lim.cell[0] >= 0) {
-      const auto& g = setup_.grid;
+      const Vec3 c = setup_.grid.cellCentre(lim.cell[0], lim.cell[1], lim.cell[2]);
       m << " at cell (" << lim.cell[0] << ", " << lim.cell[1] << ", " << lim.cell[2]
-        << "), centre (" << g.origin.x() + (lim.cell[0] + 0.5) * g.spacing.x() << ", "
-        << g.origin.y() + (lim.cell[1] + 0.5) * g.spacing.y() << ", "
-        << g.origin.z() + (lim.cell[2] + 0.5) * g.spacing.z() << ") m, "
+        << "), centre (" << c.x() << ", " << c.y() << ", " << c.z() << ") m, "
         << (lim.by == "viscous" ? "nu_eff " : "sum |u|/h ") << lim.value
         << (lim.by == "viscous" ? " m^2/s" : " 1/s");
     }
