@@ -16,6 +16,7 @@ Exit codes: 0 success, 1 bad command line, 2 input missing or incomplete, 7 outp
 import argparse
 import os
 import sys
+import warnings
 
 import numpy as np
 
@@ -279,27 +280,36 @@ def displacement(prev, cur):
     return common, disp, unmatched
 
 
-def layer_geometry(run_dir):
-    """The revetment's plan geometry from the run's config.yaml (dem.revetment, the defaults of
-    dem/RevetmentSettings.hpp): dict with L, slope, toe, t, end_face, up, down; or (None, reason)
-    when there is none."""
+def run_config(run_dir):
+    """The run's config.yaml as a dict, or (None, reason) when it is missing or unreadable."""
     cfg = os.path.join(run_dir, "config.yaml")
     try:
         import yaml
         with open(cfg) as fh:
-            doc = yaml.safe_load(fh) or {}
+            return yaml.safe_load(fh) or {}, ""
     except Exception as e:  # noqa: BLE001 - a missing, unreadable or malformed config
-        return None, f"no layer geometry ({cfg}: {e})"
+        return None, f"{cfg}: {e}"
+
+
+def layer_geometry(run_dir):
+    """The revetment's geometry from the run's config.yaml (dem.revetment, the defaults of
+    dem/RevetmentSettings.hpp): dict with L, slope, toe, crest, t, end_face, up, down, and the
+    run's gravity (m/s^2); or (None, reason) when there is none."""
+    doc, err = run_config(run_dir)
+    if doc is None:
+        return None, f"no layer geometry ({err})"
     dem = doc.get("dem") or {}
     if dem.get("scenario") != "revetment":
         return None, "not a revetment scenario"
     r = dem.get("revetment") or {}
     return {"L": float(r.get("length", 1.0)), "slope": float(r.get("slope", 1.0)),
-            "toe": float(r.get("toe_y", 0.60)), "t": float(r.get("layer_thickness", 0.218)),
+            "toe": float(r.get("toe_y", 0.60)), "crest": float(r.get("crest_height", 0.40)),
+            "t": float(r.get("layer_thickness", 0.218)),
             "end_face": (r.get("toe_wall_position", "foot") == "end_face"
                          and float(r.get("toe_wall_height", 0.218)) > 0.0),
             "up": float(r.get("ramp_upstream", 0.0)),
-            "down": float(r.get("ramp_downstream", 0.0))}, ""
+            "down": float(r.get("ramp_downstream", 0.0)),
+            "gravity": np.asarray(doc.get("gravity", [0.0, 0.0, -9.81]), dtype=float)}, ""
 
 
 def ramp_factor(x, geo):
@@ -361,6 +371,59 @@ def loose_stones(geometry, first_scan, dn50):
     return np.asarray(first_scan["id"], dtype=np.uint64)[out], desc
 
 
+def exposed_stones(scan, geo, loose):
+    """Ids of the exposed layer stones in a scan: centre in the full section (up <= x <= L - down,
+    past both ramps), over the slope (toe_y - slope crest_height <= y <= toe_y) and farther from
+    the core plane z = (toe_y - y) / slope than half the layer thickness (the upper of its two
+    stones: those the flow reaches), not loose."""
+    x, y, z = scan["position"][:, 0], scan["position"][:, 1], scan["position"][:, 2]
+    slope, toe = geo["slope"], geo["toe"]
+    cos_a = slope / np.sqrt(1.0 + slope * slope)
+    d = (z - (toe - y) / slope) * cos_a
+    sel = ((x >= geo["up"]) & (x <= geo["L"] - geo["down"]) & (y >= toe - slope * geo["crest"])
+           & (y <= toe) & (d > 0.5 * geo["t"]))
+    ids = np.asarray(scan["id"], dtype=np.uint64)[sel]
+    return ids if loose is None else ids[~np.isin(ids, loose)]
+
+
+def required_friction_angle(force, mass, gravity, slope):
+    """Per stone, in degrees: the angle between the net load T = m g + F (F the fluid force as the
+    DEM applied it, buoyancy included) and the inward normal of the slope plane of tan(alpha) =
+    1/slope. A stone on that plane (or in a seat that acts as one) with friction angle phi stays
+    while the angle is <= phi: the friction angle it needs. Without fluid force it is alpha; it
+    passes 90 deg when the load lifts the stone off the plane."""
+    n = np.array([0.0, 1.0, slope]) / np.sqrt(1.0 + slope * slope)  # outward normal of the slope
+    t = np.asarray(mass, float)[:, None] * gravity[None, :] + np.asarray(force, float)
+    tn = t @ n
+    tangential = np.linalg.norm(t - tn[:, None] * n[None, :], axis=1)
+    return np.degrees(np.arctan2(tangential, -tn))
+
+
+def stone_stability(path, snaps, t_start, t_end, exposed, geo):
+    """The friction angle the exposed stones need over the two-way snapshots with
+    t_start < t <= t_end: (ids, median per stone, largest per stone, snapshots used), or a string
+    saying why there is none (no two-way snapshot, no fluid force or mass in them)."""
+    angles = []
+    with open_h5(path, "the run's results.h5") as f:
+        for name, t, stage in snaps:
+            if stage != TWO_WAY or not (t_start < t <= t_end):
+                continue
+            d = f["snapshots"][name]["dem"]
+            if "fluid_force" not in d or "mass" not in d:
+                return f"no dem/fluid_force or dem/mass in snapshot {name}"
+            ids = np.asarray(d["id"][()], dtype=np.uint64)
+            phi = required_friction_angle(np.asarray(d["fluid_force"][()]).reshape(-1, 3),
+                                          d["mass"][()], geo["gravity"], geo["slope"])
+            order = {int(i): k for k, i in enumerate(ids)}
+            angles.append([phi[order[int(i)]] if int(i) in order else np.nan for i in exposed])
+    if not angles:
+        return "no two-way snapshot in the step"
+    a = np.array(angles, dtype=float).reshape(len(angles), len(exposed))
+    with warnings.catch_warnings():  # a stone absent from every snapshot stays NaN
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return exposed, np.nanmedian(a, axis=0), np.nanmax(a, axis=0), len(angles)
+
+
 def probe_stats(series, probes, t_start, t_end):
     """Mean and standard deviation of each probe's speed over the two-way coupling steps with
     t_start < t <= t_end, and the mean modelled turbulent kinetic energy k there (NaN without
@@ -404,7 +467,7 @@ def save(plt, fig, plot_dir, name):
     return path
 
 
-def make_plots(plot_dir, steps, probes, extent_info, thresholds):
+def make_plots(plot_dir, steps, probes, extent_info, thresholds, angles):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -480,6 +543,8 @@ def make_plots(plot_dir, steps, probes, extent_info, thresholds):
         ax.legend()
         written.append(save(plt, fig, plot_dir, "probe_stats.png"))
 
+    if any(isinstance(s.get("stability"), tuple) and len(s["stability"][0]) for s in steps):
+        written.append(plot_stability(plt, plot_dir, steps, angles))
     if any(s.get("residual") is not None for s in steps):
         written += plot_measured(plt, plot_dir, steps, probes)
     return written
@@ -535,6 +600,55 @@ def plot_measured(plt, plot_dir, steps, probes):
 
 
 # ---------------------------------------------------------------------------------------------
+def write_stability(g, stability, angles, geo):
+    """steps/<k>/stability: the friction angle each exposed stone needs (stone_stability)."""
+    ids, med, top, samples = stability
+    alpha = np.degrees(np.arctan(1.0 / geo["slope"]))
+    s = g.create_group("stability")
+    s.attrs.update({"samples": samples, "slope_angle": alpha,
+                    "meaning": "exposed layer stones (full section, over the slope, centre more "
+                               "than half the layer thickness from the core plane) at the step's "
+                               "start; per two-way snapshot the angle between m g + fluid force "
+                               "and the slope's inward normal"})
+    write_ds(s, "id", ids.astype(np.uint64), "1")
+    write_ds(s, "required_friction_angle_median", med, "deg", samples=samples,
+             meaning="median over the step's two-way snapshots, order of id")
+    write_ds(s, "required_friction_angle_max", top, "deg", samples=samples,
+             meaning="largest over the step's two-way snapshots, order of id")
+    write_ds(s, "exceedance_counts", np.array([int((med > a).sum()) for a in angles], np.int64),
+             "1", angles=np.array(angles), angles_unit="deg",
+             meaning="exposed stones whose median required friction angle exceeds each angle")
+
+
+def stability_line(stability, angles):
+    if not isinstance(stability, tuple):
+        return f"stone loads: {stability}"
+    ids, med, top, samples = stability
+    if len(ids) == 0:
+        return "stone loads: no exposed stone"
+    above = "/".join(str(int((med > a).sum())) for a in angles)
+    return (f"{len(ids)} exposed stones, friction angle they need (median over {samples} two-way "
+            f"snapshots): p50 {np.nanpercentile(med, 50):.1f}, p90 {np.nanpercentile(med, 90):.1f}, "
+            f"max {np.nanmax(med):.1f} deg (largest instant {np.nanmax(top):.1f}); "
+            f"above {'/'.join(f'{a:g}' for a in angles)} deg: {above}")
+
+
+def plot_stability(plt, plot_dir, steps, angles):
+    """Box plot per flow step of the exposed stones' required friction angle (median over the
+    step), with the angles of --angles as lines."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    shown = [s for s in steps if isinstance(s.get("stability"), tuple) and len(s["stability"][0])]
+    ax.boxplot([s["stability"][1][np.isfinite(s["stability"][1])] for s in shown],
+               positions=[s["k"] for s in shown], whis=(0, 100))
+    for a in angles:
+        ax.axhline(a, color="0.5", lw=0.8, ls="--")
+        ax.text(ax.get_xlim()[1], a, f" {a:g}", va="center", fontsize=8, color="0.4")
+    ax.set_xlabel("flow step")
+    ax.set_ylabel("friction angle needed to stay (deg)\nmedian over the step, exposed stones")
+    ax.set_title("load against resistance: angle of m g + fluid force to the slope normal")
+    return save(plt, fig, plot_dir, "required_friction_angle.png")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("run_dir")
@@ -547,6 +661,9 @@ def main(argv=None):
     ap.add_argument("--measured", help="measured data (HDF5, docs/measured-data.md): probe speeds "
                     "to set against the run's, by flow step and probe name")
     ap.add_argument("--case", help="the measured case to use (default: the file's only case)")
+    ap.add_argument("--angles", default="45,50,55",
+                    help="friction angles in deg, comma-separated, for the counts of exposed stones "
+                         "that need more (default 45,50,55: the paper's 45, riprap guidance 50-55)")
     ap.add_argument("--no-plots", action="store_true")
     try:
         args = ap.parse_args(argv)
@@ -554,10 +671,12 @@ def main(argv=None):
         return 1 if e.code else 0
     try:
         thresholds = [float(t) for t in args.thresholds.split(",") if t.strip()]
-        if not thresholds or args.grid <= 0:
+        angles = [float(t) for t in args.angles.split(",") if t.strip()]
+        if not thresholds or not angles or args.grid <= 0:
             raise ValueError
     except ValueError:
-        sys.stderr.write("flume_report: --thresholds must be comma-separated numbers, --grid > 0\n")
+        sys.stderr.write("flume_report: --thresholds and --angles must be comma-separated numbers, "
+                         "--grid > 0\n")
         return 1
 
     results = os.path.join(args.run_dir, "results.h5")
@@ -597,7 +716,12 @@ def main(argv=None):
             in_layer = np.array([int((mag[keep] > th * dn50).sum()) for th in thresholds],
                                 dtype=np.int64)
         ps = probe_stats(series, probes, prev["time"], cur["time"])
+        stability = None
+        if geo is not None:
+            stability = stone_stability(results, snaps, prev["time"], cur["time"],
+                                        exposed_stones(prev, geo, loose), geo)
         steps.append({
+            "stability": stability,
             "k": k, "time": cur["time"], "prev_time": prev["time"], "snapshot": cur["name"],
             "prev_snapshot": prev["name"], "height_map": maps[k],
             "height_difference": height_difference(maps[k], maps[k - 1], floor),
@@ -663,6 +787,8 @@ def main(argv=None):
                              thresholds=np.array(thresholds), thresholds_unit="Dn50",
                              dn50=s["dn50"], excluded=len(loose),
                              meaning="as displaced_counts, without the loose_stones")
+                if isinstance(s["stability"], tuple):
+                    write_stability(g, s["stability"], angles, geo)
                 if s["probe_mean"] is not None:
                     write_ds(g, "probe_mean", s["probe_mean"], "m/s", samples=s["probe_samples"],
                              meaning="mean speed over the two-way stage of this flow step")
@@ -691,7 +817,8 @@ def main(argv=None):
                              meaning="measured minus simulated mean speed (fig. 9); NaN: not measured")
         os.replace(tmp, out)
         written = [] if args.no_plots else make_plots(os.path.join(args.run_dir, "plots"), steps,
-                                                      probes, (x0, y0, dx, nx, ny), thresholds)
+                                                      probes, (x0, y0, dx, nx, ny), thresholds,
+                                                      angles)
     except OSError as e:
         sys.stderr.write(f"flume_report: cannot write output in {args.run_dir}: {e}\n")
         return 7
@@ -712,6 +839,8 @@ def main(argv=None):
             extra = (f"; without the {len(loose)} loose stone(s) the build left outside the layer: "
                      + ", ".join(str(n) for n in s["counts_layer"]))
         print(f"  step {s['k']} (t = {s['time']:.4g} s): displaced {c}{extra}{exposure(s['k'])}")
+        if s["stability"] is not None:
+            print(f"    {stability_line(s['stability'], angles)}")
     for p in written:
         print(f"  plot {p}")
     return 0

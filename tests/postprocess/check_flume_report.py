@@ -290,7 +290,8 @@ def main():
         fh.write("dem:\n  scenario: revetment\n  revetment: {length: 1.0, slope: 1.0, toe_y: 0.01, "
                  "layer_thickness: 0.1}\n")
     r = run([tmp, "--grid", str(DX), "--thresholds", "0.25,0.5,1.0", "--floor", "0", "--no-plots"])
-    check(r.returncode == 0 and "without the 2 loose stone(s)" in r.stdout,
+    check(r.returncode == 0 and "without the 2 loose stone(s)" in r.stdout
+          and "stone loads: no dem/fluid_force or dem/mass in snapshot" in r.stdout,
           f"with a revetment config.yaml: exit 0, 2 loose stones named ({r.stdout.strip()[-160:]})")
     with h5py.File(ana, "r") as f:
         loose = sorted(int(i) for i in f["loose_stones"][()]) if "loose_stones" in f else None
@@ -394,6 +395,81 @@ def main():
             check(abs(got[0] - (area - union)) < 0.01 * union and max(got) - min(got) < 0.01 * union,
                   f"exposed core {got} == {area - union:.6f} m^2 (0.4 - the five discs) within 1 % of "
                   "the discs' area, unchanged by a move within the core")
+
+    # 7c. load against resistance on a 1:1 slope (toe_y 0.75 m, crest 0.45 m, plane z = 0.75 - y):
+    # single-ball stones of density 2650 in three two-way snapshots. Exposed are those in the
+    # section (0 <= x <= 1) over the slope (0.30 <= y <= 0.75) whose centre lies more than half the
+    # layer thickness (0.109 m) from the plane. A: buoyancy only, so its load is its submerged
+    # weight: 45 deg to the normal. B: buoyancy + f W' along the flow, f = 0.5, 0.5, 1.0: median
+    # atan(sqrt(sin^2 + f^2) / cos) = atan(sqrt(1.5)) = 50.77 deg, largest atan(sqrt(3)) = 60 deg.
+    # E: pushed off the slope by 2 W' along its outward normal (an angle beyond 90 deg). C lies
+    # 0.035 m from the plane (buried), D outside the section: both have loads of 50 W' that would
+    # show if they were counted. Expected angles are computed here as arccos(-T.n / |T|).
+    slope_dir = os.path.join(tmp, "slope")
+    os.makedirs(slope_dir, exist_ok=True)
+    with open(os.path.join(slope_dir, "config.yaml"), "w") as fh:
+        fh.write("gravity: [0, 0, -9.81]\ndem:\n  scenario: revetment\n  revetment: {length: 1.0, "
+                 "slope: 1.0, toe_y: 0.75, crest_height: 0.45, layer_thickness: 0.218}\n")
+    centres = {1: (0.5, 0.5, 0.45), 2: (0.3, 0.4, 0.55), 3: (0.5, 0.6, 0.20), 4: (1.2, 0.5, 0.45),
+               5: (0.7, 0.5, 0.45)}
+    vol, rho_s, rho_w, g = 4 / 3 * np.pi * R ** 3, 2650.0, 1000.0, 9.81
+    mass = rho_s * vol
+    w_sub = (rho_s - rho_w) * vol * g
+    nrm = np.array([0.0, 1.0, 1.0]) / np.sqrt(2.0)
+    buoy = np.array([0.0, 0.0, rho_w * vol * g])
+
+    def loads(f_b):
+        return {1: buoy, 2: buoy + np.array([f_b * w_sub, 0, 0]), 3: buoy + 50 * w_sub * np.array([1, 0, 0]),
+                4: buoy + 50 * w_sub * np.array([1, 0, 0]), 5: buoy + 2 * w_sub * nrm}
+
+    def angle(F):
+        T = F + np.array([0, 0, -mass * g])
+        return np.degrees(np.arccos(-T @ nrm / np.linalg.norm(T)))
+    snaps = [(0.1, 1, loads(0.0)), (0.2, 3, loads(0.5)), (0.3, 3, loads(1.0)), (0.4, 3, loads(0.5)),
+             (0.5, 4, loads(0.0))]
+    with h5py.File(os.path.join(slope_dir, "results.h5"), "w") as f:
+        f.create_dataset("series/time", data=[t for t, _, _ in snaps]).attrs["unit"] = "s"
+        f.create_dataset("series/stage", data=[float(st) for _, st, _ in snaps]).attrs["unit"] = "1"
+        for n, (t, st, F) in enumerate(snaps):
+            grp = f.create_group(f"snapshots/{n:06d}")
+            grp.attrs["time"], grp.attrs["step"], grp.attrs["stage"] = [t], [n + 1], [st]
+            ids = sorted(centres, reverse=n % 2 == 1)            # shuffled between snapshots
+            d = grp.create_group("dem")
+            for name, data, unit in (
+                    ("id", np.array(ids, np.uint64), "1"), ("position", [centres[i] for i in ids], "m"),
+                    ("diameter", np.full(len(ids), D), "m"), ("mass", np.full(len(ids), mass), "kg"),
+                    ("density", np.full(len(ids), rho_s), "kg/m^3"),
+                    ("fluid_force", np.array([F[i] for i in ids]), "N"),
+                    ("ball_position", [centres[i] for i in ids], "m"), ("ball_radius", np.full(len(ids), R), "m"),
+                    ("ball_body", np.arange(len(ids), dtype=np.uint64), "1")):
+                d.create_dataset(name, data=data).attrs["unit"] = unit
+    r = run([slope_dir, "--grid", "0.01", "--angles", "46,50,55,90"])
+    exp_med = {1: angle(loads(0.5)[1]), 2: angle(loads(0.5)[2]), 5: angle(loads(0.5)[5])}
+    exp_max = {1: exp_med[1], 2: angle(loads(1.0)[2]), 5: exp_med[5]}
+    check(r.returncode == 0 and "3 exposed stones" in r.stdout and "above 46/50/55/90 deg: 2/2/1/1" in r.stdout,
+          f"stone loads on a 1:1 slope: exit 0, 3 exposed stones, counts printed ({r.stdout.strip()[-220:]})")
+    with h5py.File(os.path.join(slope_dir, "analysis.h5"), "r") as f:
+        st = f["steps/1/stability"] if "stability" in f["steps/1"] else None
+        ok = st is not None
+        if ok:
+            got_ids = [int(i) for i in st["id"][()]]
+            med = dict(zip(got_ids, st["required_friction_angle_median"][()]))
+            top = dict(zip(got_ids, st["required_friction_angle_max"][()]))
+            ok = (sorted(got_ids) == [1, 2, 5] and int(st.attrs["samples"]) == 3
+                  and all(abs(med[i] - exp_med[i]) < 1e-9 and abs(top[i] - exp_max[i]) < 1e-9 for i in got_ids)
+                  and abs(exp_med[1] - 45.0) < 1e-9 and abs(exp_med[2] - np.degrees(np.arctan(np.sqrt(1.5)))) < 1e-9
+                  and abs(exp_max[2] - 60.0) < 1e-9 and exp_med[5] > 90.0
+                  and list(st["exceedance_counts"][()]) == [2, 2, 1, 1]
+                  and list(st["exceedance_counts"].attrs["angles"]) == [46, 50, 55, 90]
+                  and st["required_friction_angle_median"].attrs["unit"] in ("deg", b"deg")
+                  and abs(float(st.attrs["slope_angle"]) - 45.0) < 1e-12)
+        check(ok, f"required friction angles: ids [1, 2, 5] (buried and outside left out), A 45, B 50.77 "
+                  f"(largest 60), E {exp_med[5]:.2f} deg, 1e-9; counts [2, 2, 1, 1] "
+                  f"(got {None if st is None else (med, top)})")
+    fp = os.path.join(slope_dir, "plots", "required_friction_angle.png")
+    check(os.path.isfile(fp) and open(fp, "rb").read(8) == b"\x89PNG\r\n\x1a\n", "plot required_friction_angle.png")
+    r = run([slope_dir, "--angles", "steep"])
+    check(r.returncode == 1 and "--angles" in r.stderr, f"--angles steep: exit 1, named ({r.stderr.strip()})")
 
     # 8. errors: missing file, no snapshots
     empty = tempfile.mkdtemp(prefix="flume-report-empty-")
