@@ -24,7 +24,7 @@
 // motion adds to the loads the flow already makes.
 //
 //   bench_moving_stone [--speed 0.8] [--sigma 0,0.05,0.109,0.15] [--inflow 1.0]
-//                      [--cases steady,current,startstop] [--series FILE.csv]
+//                      [--cases steady,current,startstop,group] [--series FILE.csv]
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
@@ -60,8 +60,10 @@ struct Figures {
   double gradMax = 0;  // Pa/m, largest |grad p_d| in the field
   double restSideMax = 0, restGradMax = 0;  // the same over the last second before the motion
   // Per coupling interval from the start of the motion (step 0) to the end: the force on the
-  // moving sphere along its motion (N) and the largest on its neighbours (N).
-  std::vector<double> alongSeries, sideSeries;
+  // (first) moving sphere along its motion (N), the largest on its neighbours at rest (N), and the
+  // largest magnitude on any of the moving spheres (N).
+  std::vector<double> alongSeries, sideSeries, groupSeries;
+  std::vector<double> fieldSeries;  // Pa/m, the largest |grad p_d| in the field per interval
 };
 
 double median(std::vector<double> v) {
@@ -96,14 +98,15 @@ std::vector<Vec3> cubicBed(const GridSpec& g) {
   return c;
 }
 
-// The moving sphere is ball 0; a bed (if any) follows at rest. `side`: the neighbour in open
-// water (with a bed the neighbours are the bed stones within 0.3 m). inflow > 0: a current (inlet
-// at x = 0, outlet at x = 3 m, free-slip lid) develops for 3 s over the bed with the sphere at rest
-// at `start` before it moves. stopTail > 0: after 1 s at rest, the sphere starts at once; it stops
-// at once at the end of its path and the fluid is followed for stopTail seconds more. maxRate: the
-// CFD's limit of |d eps / dt| (1/s).
-Figures run(double speed, double sigma, const Vec3& start, const Vec3& side, double distance,
-            const std::vector<Vec3>& bed, double inflow, double stopTail = 0.0,
+// The moving spheres start at `movers` (all move together with the same velocity; the figures
+// "along" are the first one's) and are balls 0 .. m-1; a bed (if any) follows at rest. `side`: the
+// neighbour in open water (with a bed the neighbours are the bed stones within 0.3 m of a mover).
+// inflow > 0: a current (inlet at x = 0, outlet at x = 3 m, free-slip lid) develops for 3 s over
+// the bed with the sphere at rest at `start` before it moves. stopTail > 0: after 1 s at rest, the
+// sphere starts at once; it stops at once at the end of its path and the fluid is followed for
+// stopTail seconds more. maxRate: the CFD's limit of |d eps / dt| (1/s).
+Figures run(double speed, double sigma, const std::vector<Vec3>& movers, const Vec3& side,
+            double distance, const std::vector<Vec3>& bed, double inflow, double stopTail = 0.0,
             double maxRate = 2.0) {
   const GridSpec g = flumeCells();
   cfd::CfdSettings s;  // walls all round, laminar, the flume's porosity limits (min 0.1, 2 1/s)
@@ -124,12 +127,12 @@ Figures run(double speed, double sigma, const Vec3& start, const Vec3& side, dou
   fluid::ParticleForceModel forces(fs);
   const double R = 0.5 * kDiameter, V = M_PI / 6.0 * std::pow(kDiameter, 3);
   const Vec3 vel(speed, 0.0, 0.0);
-  const std::size_t n = 1 + bed.size();
+  const std::size_t m = movers.size(), n = m + bed.size();
   std::vector<Eigen::Vector3d> centre(n), velocity(n, Vec3::Zero());
   std::vector<double> radius(n, R);
   std::vector<fluid::ParticleState> states(n);
   for (std::size_t i = 0; i < n; ++i) {
-    if (i > 0) centre[i] = bed[i - 1];
+    centre[i] = i < m ? movers[i] : bed[i - m];
     states[i] = {i, centre[i], Vec3::Zero(), Vec3::Zero(), V, kDiameter, 2650.0};
   }
   Figures f;
@@ -145,21 +148,26 @@ Figures run(double speed, double sigma, const Vec3& start, const Vec3& side, dou
   const int tail = static_cast<int>(std::ceil(stopTail / kInterval));
   std::vector<fluid::ParticleForce> out;
   // The largest -V grad p_d on the stone beside the path (open water) or on any bed stone within
-  // 0.3 m of the moving sphere.
+  // 0.3 m of a moving sphere.
   auto neighbourMax = [&](const std::vector<Vec3>& grad) {
     if (bed.empty()) return V * gradientAt(g, grad, side).norm();
-    double m = 0.0;
-    for (std::size_t i = 1; i < n; ++i)
-      if ((centre[i] - centre[0]).norm() < 0.3)
-        m = std::max(m, V * gradientAt(g, grad, centre[i]).norm());
-    return m;
+    double largest = 0.0;
+    for (std::size_t i = m; i < n; ++i)
+      for (std::size_t j = 0; j < m; ++j)
+        if ((centre[i] - centre[j]).norm() < 0.3) {
+          largest = std::max(largest, V * gradientAt(g, grad, centre[i]).norm());
+          break;
+        }
+    return largest;
   };
   for (int step = -develop; step <= steps + tail; ++step) {
     const bool moving = step >= 0 && step <= steps;
-    centre[0] = start + vel * (std::clamp(step, 0, steps) * kInterval);
-    velocity[0] = moving ? vel : Vec3::Zero();
-    states[0].position = centre[0];
-    states[0].velocity = velocity[0];
+    for (std::size_t j = 0; j < m; ++j) {
+      centre[j] = movers[j] + vel * (std::clamp(step, 0, steps) * kInterval);
+      velocity[j] = moving ? vel : Vec3::Zero();
+      states[j].position = centre[j];
+      states[j].velocity = velocity[j];
+    }
     dem::PorosityBalls balls;
     balls.centre = centre;
     balls.radius = radius;
@@ -193,6 +201,11 @@ Figures run(double speed, double sigma, const Vec3& start, const Vec3& side, dou
     const double a = -V * gradientAt(g, grad, centre[0]).dot(vel.normalized());
     f.alongSeries.push_back(a);
     f.sideSeries.push_back(neighbourMax(grad));
+    double group = 0.0;
+    for (std::size_t j = 0; j < m; ++j)
+      group = std::max(group, V * gradientAt(g, grad, centre[j]).norm());
+    f.groupSeries.push_back(group);
+    f.fieldSeries.push_back(fieldMax);
     if (step < settle || !moving) continue;
     along.push_back(a);
     f.alongMax = std::max(f.alongMax, std::abs(a));
@@ -259,8 +272,9 @@ void startStop(double speed, const std::vector<double>& sigmas, const Vec3& star
   for (int onBed = 0; onBed < 2; ++onBed)
     for (double rate : {2.0, 1e6})
       for (double sigma : sigmas) {
-        const Figures f = onBed ? run(speed, sigma, bedStart, side, distance, bed, 0.0, tail, rate)
-                                : run(speed, sigma, start, side, distance, {}, 0.0, tail, rate);
+        const Figures f = onBed
+                              ? run(speed, sigma, {bedStart}, side, distance, bed, 0.0, tail, rate)
+                              : run(speed, sigma, {start}, side, distance, {}, 0.0, tail, rate);
         const auto& a = f.alongSeries;
         double startMax = 0, startImp = 0, stopMax = 0, stopImp = 0, sideMax = 0;
         for (int k = 0; k < w && k < moveSteps; ++k) {
@@ -284,6 +298,51 @@ void startStop(double speed, const std::vector<double>& sigmas, const Vec3& star
       }
 }
 
+// A patch of the layer sliding (session 15): K x K spheres on the bed's crests, in K neighbouring
+// grooves and K along x, touching, set in motion together at once from rest, moved 0.4 m and
+// stopped at once, in still water with the flume's porosity rate limit (2 1/s). Printed per K and
+// sigma: the largest force on a moving sphere in the 0.25 s after the start and after the stop,
+// the largest on a resting bed stone within 0.3 m of the patch over the whole motion and the stop,
+// and the largest |grad p_d| in the field then. K = 1 is the startstop case's single stone on the
+// bed.
+void groupStartStop(double speed, const std::vector<double>& sigmas, const Vec3& bedStart,
+                    const std::vector<Vec3>& bed, double weight) {
+  const double distance = 0.4, tail = 0.5, window = 0.25;
+  std::printf(
+      "a patch of K x K stones sliding together on the bed (0 -> %.2f m/s at once, %.1f m, -> 0 "
+      "at once), still water, rate limit 2/s; submerged weight of one stone %.1f N\n",
+      speed, distance, weight);
+  std::printf("%-24s %12s %12s %16s %14s\n", "patch", "start: max", "stop: max", "bed: max |F|",
+              "max |grad p|");
+  std::printf("%-24s %12s %12s %16s %14s\n", "", "mover (N)", "mover (N)", "moving+stop (N)",
+              "(Pa/m)");
+  const int moveSteps = static_cast<int>(std::ceil(distance / speed / kInterval));
+  const int w = static_cast<int>(std::ceil(window / kInterval));
+  for (int k : {1, 2, 3, 4})
+    for (double sigma : sigmas) {
+      std::vector<Vec3> movers;
+      for (int a = 0; a < k; ++a)    // grooves across, centred on bedStart's
+        for (int b = 0; b < k; ++b)  // along the flow, touching
+          movers.push_back(bedStart + Vec3(b * kDiameter, (a - (k - 1) / 2) * kDiameter, 0.0));
+      const Figures f = run(speed, sigma, movers, Vec3::Zero(), distance, bed, 0.0, tail, 2.0);
+      double startMax = 0, stopMax = 0, sideMax = 0, fieldMax = 0;
+      for (std::size_t i = 0; i < f.groupSeries.size(); ++i) {
+        const int step = static_cast<int>(i);
+        if (step < w) startMax = std::max(startMax, f.groupSeries[i]);
+        if (step > moveSteps && step <= moveSteps + w)
+          stopMax = std::max(stopMax, f.groupSeries[i]);
+        if (step <= moveSteps + w) {
+          sideMax = std::max(sideMax, f.sideSeries[i]);
+          fieldMax = std::max(fieldMax, f.fieldSeries[i]);
+        }
+      }
+      char label[64];
+      std::snprintf(label, sizeof label, "K %d (%2zu stones), sigma %.3f", k, movers.size(), sigma);
+      std::printf("%-24s %12.3f %12.3f %16.3f %14.0f\n", label, startMax, stopMax, sideMax,
+                  fieldMax);
+    }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -291,11 +350,12 @@ int main(int argc, char** argv) {
   double speed = 0.8;
   std::vector<double> list{0.0, 0.05, 0.109, 0.15};
   double inflow = 1.0;
-  std::vector<std::string> cases{"steady", "current", "startstop"};
+  std::vector<std::string> cases{"steady", "current", "startstop", "group"};
   app.add_option("--cases", cases,
-                 "which cases: steady (open water and bed), current, startstop (comma-separated)")
+                 "which cases: steady (open water and bed), current, startstop, group "
+                 "(comma-separated)")
       ->delimiter(',')
-      ->check(CLI::IsMember({"steady", "current", "startstop"}));
+      ->check(CLI::IsMember({"steady", "current", "startstop", "group"}));
   app.add_option("--inflow", inflow, "m/s, bulk velocity of the current over the bed (third case)")
       ->check(CLI::Range(0.0, 3.0));
   app.add_option("--speed", speed, "m/s, the sphere's speed along x")->check(CLI::Range(0.01, 5.0));
@@ -338,13 +398,14 @@ int main(int argc, char** argv) {
     const Figures ref = potential(speed, start, side, distance);
     std::printf("%-22s %14.3f %14.3f %16.3f %14.0f\n", "potential flow", 0.0, 0.0, ref.sideMax,
                 ref.gradMax);
-    for (double sigma : list) row(sigma, run(speed, sigma, start, side, distance, {}, 0.0), false);
+    for (double sigma : list)
+      row(sigma, run(speed, sigma, {start}, side, distance, {}, 0.0), false);
     std::printf(
         "over a bed of %zu resting spheres (simple cubic, 3 layers, porosity 0.476), "
         "sliding on the top layer between two rows:\n",
         bed.size());
     for (double sigma : list)
-      row(sigma, run(speed, sigma, bedStart, side, distance, bed, 0.0), false);
+      row(sigma, run(speed, sigma, {bedStart}, side, distance, bed, 0.0), false);
   }
   if (wanted("current") && inflow > 0.0) {
     std::printf(
@@ -356,7 +417,7 @@ int main(int argc, char** argv) {
                 "moving: max", "bed stones: max", "max |grad p|", "at rest: stones",
                 "at rest: grad p");
     for (double sigma : list)
-      row(sigma, run(speed, sigma, bedStart, side, distance, bed, inflow), true);
+      row(sigma, run(speed, sigma, {bedStart}, side, distance, bed, inflow), true);
   }
   if (wanted("startstop")) {
     std::FILE* out = nullptr;
@@ -372,5 +433,6 @@ int main(int argc, char** argv) {
     startStop(speed, list, start, side, bedStart, bed, out);
     if (out) std::fclose(out);
   }
+  if (wanted("group")) groupStartStop(speed, list, bedStart, bed, W);
   return 0;
 }
