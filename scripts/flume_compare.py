@@ -19,6 +19,11 @@ a layer says little about an onset: two layers of one config can differ as much 
 An argument ending in .csv is an earlier OUT.csv of this script: its runs join the comparison
 with their counts and labels (=LABEL gives all of them that label), so an ensemble can grow over
 sessions without keeping every run directory.
+
+Runs whose report has the load against resistance (analysis.h5 steps/<k>/stability) also go into
+OUT-stability.csv: per run, step and angle of the report's --angles, the exposed stones, the
+50th and 90th percentile and the largest of their required friction angle (median over the step),
+the largest single value, and how many exposed stones need more than the angle.
 Debian python only: python3-h5py, python3-numpy, python3-matplotlib.
 Exit codes: 0 success, 1 bad command line, 2 input missing or incomplete, 7 output not writable.
 """
@@ -50,6 +55,31 @@ def read_counts(run_dir):
 
 
 TABLE_HEADER = ["run", "label", "step", "velocity", "threshold_dn50", "count", "stones", "percent"]
+STABILITY_HEADER = ["run", "label", "step", "velocity", "exposed", "p50_deg", "p90_deg", "max_deg",
+                    "largest_deg", "angle_deg", "above"]
+
+
+def read_stability(run_dir):
+    """Per step of RUN_DIR/analysis.h5 with a stability group: (step, exposed, p50, p90, max of
+    the per-stone medians, the largest value, [(angle, count above)]); [] without any."""
+    rows = []
+    with h5py.File(os.path.join(run_dir, "analysis.h5"), "r") as f:
+        for k in sorted(f["steps"], key=int):
+            g = f["steps"][k]
+            if "stability" not in g:
+                continue
+            st = g["stability"]
+            med = st["required_friction_angle_median"][()]
+            top = st["required_friction_angle_max"][()]
+            c = st["exceedance_counts"]
+            if len(med) == 0:
+                rows.append((int(k), 0, np.nan, np.nan, np.nan, np.nan, []))
+                continue
+            rows.append((int(k), len(med), float(np.nanpercentile(med, 50)),
+                         float(np.nanpercentile(med, 90)), float(np.nanmax(med)),
+                         float(np.nanmax(top)),
+                         [(float(a), int(n)) for a, n in zip(c.attrs["angles"], c[()])]))
+    return rows
 
 
 def read_table(path, label=""):
@@ -101,7 +131,7 @@ def main(argv=None):
     except (SystemExit, ValueError):
         sys.stderr.write("flume_compare: bad command line (see --help)\n")
         return 1
-    runs = []
+    runs, stability = [], []
     for spec in args.runs:
         d, _, label = spec.partition("=")
         try:
@@ -109,6 +139,11 @@ def main(argv=None):
                 runs.extend(read_table(d, label))
             else:
                 runs.append((d, label or os.path.basename(os.path.normpath(d)), read_counts(d)))
+                for k, n, p50, p90, pmax, top, above in read_stability(d):
+                    x = vel[k - 1] if k - 1 < len(vel) else k
+                    for a, m in above:
+                        stability.append([d, runs[-1][1], k, x, n, round(p50, 3), round(p90, 3),
+                                          round(pmax, 3), round(top, 3), a, m])
         except (ValueError, OSError, KeyError) as e:
             sys.stderr.write(f"flume_compare: {e}\n")
             return 2
@@ -167,6 +202,11 @@ def main(argv=None):
             w.writerow(["label", "step", "velocity", "threshold_dn50", "members", "median_count",
                         "min_count", "max_count", "median_percent", "min_percent", "max_percent"])
             w.writerows(ensemble)
+        if stability:
+            with open(os.path.splitext(args.out)[0] + "-stability.csv", "w", newline="") as fh:
+                w = csv.writer(fh)
+                w.writerow(STABILITY_HEADER)
+                w.writerows(stability)
     except OSError as e:
         sys.stderr.write(f"flume_compare: cannot write {args.out}: {e}\n")
         return 7

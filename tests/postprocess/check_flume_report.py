@@ -468,6 +468,22 @@ def main():
                   f"(got {None if st is None else (med, top)})")
     fp = os.path.join(slope_dir, "plots", "required_friction_angle.png")
     check(os.path.isfile(fp) and open(fp, "rb").read(8) == b"\x89PNG\r\n\x1a\n", "plot required_friction_angle.png")
+    # ... and into scripts/flume_compare.py's OUT-stability.csv: one row per angle with the exposed
+    # stones, the 50th/90th percentile and largest of their medians and the largest single value.
+    cmp_png = os.path.join(slope_dir, "cmp.png")
+    r = subprocess.run(["/usr/bin/python3", os.path.join(os.path.dirname(SCRIPT), "flume_compare.py"),
+                        cmp_png, slope_dir + "=slope", "--velocities", "1.7"], capture_output=True, text=True)
+    rows = [x.split(",") for x in open(os.path.join(slope_dir, "cmp-stability.csv")).read().split("\n")[1:] if x] \
+        if os.path.isfile(os.path.join(slope_dir, "cmp-stability.csv")) else []
+    meds = sorted(exp_med.values())
+    ok = (r.returncode == 0 and len(rows) == 4
+          and [(float(x[9]), int(x[10])) for x in rows] == [(46.0, 2), (50.0, 2), (55.0, 1), (90.0, 1)]
+          and all(x[1] == "slope" and x[2] == "1" and float(x[3]) == 1.7 and x[4] == "3" for x in rows)
+          and abs(float(rows[0][5]) - np.percentile(meds, 50)) < 1e-3
+          and abs(float(rows[0][6]) - np.percentile(meds, 90)) < 1e-3
+          and abs(float(rows[0][7]) - meds[-1]) < 1e-3 and abs(float(rows[0][8]) - max(exp_max.values())) < 1e-3)
+    check(ok, f"flume_compare stability table: 4 rows, exposed 3, p50/p90/max of the medians, counts per angle "
+              f"({r.stderr.strip()} {rows[:1]})")
     r = run([slope_dir, "--angles", "steep"])
     check(r.returncode == 1 and "--angles" in r.stderr, f"--angles steep: exit 1, named ({r.stderr.strip()})")
 
