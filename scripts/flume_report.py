@@ -371,15 +371,20 @@ def loose_stones(geometry, first_scan, dn50):
     return np.asarray(first_scan["id"], dtype=np.uint64)[out], desc
 
 
+def slope_normal(slope):
+    """Unit outward normal of the core's slope plane z = (toe_y - y) / slope."""
+    return np.array([0.0, 1.0, slope]) / np.sqrt(1.0 + slope * slope)
+
+
 def exposed_stones(scan, geo, loose):
     """Ids of the exposed layer stones in a scan: centre in the full section (up <= x <= L - down,
     past both ramps), over the slope (toe_y - slope crest_height <= y <= toe_y) and farther from
     the core plane z = (toe_y - y) / slope than half the layer thickness (the upper of its two
     stones: those the flow reaches), not loose."""
-    x, y, z = scan["position"][:, 0], scan["position"][:, 1], scan["position"][:, 2]
+    pos = scan["position"]
+    x, y = pos[:, 0], pos[:, 1]
     slope, toe = geo["slope"], geo["toe"]
-    cos_a = slope / np.sqrt(1.0 + slope * slope)
-    d = (z - (toe - y) / slope) * cos_a
+    d = (pos - np.array([0.0, toe, 0.0])) @ slope_normal(slope)  # the core plane passes (., toe, 0)
     sel = ((x >= geo["up"]) & (x <= geo["L"] - geo["down"]) & (y >= toe - slope * geo["crest"])
            & (y <= toe) & (d > 0.5 * geo["t"]))
     ids = np.asarray(scan["id"], dtype=np.uint64)[sel]
@@ -392,7 +397,7 @@ def required_friction_angle(force, mass, gravity, slope):
     1/slope. A stone on that plane (or in a seat that acts as one) with friction angle phi stays
     while the angle is <= phi: the friction angle it needs. Without fluid force it is alpha; it
     passes 90 deg when the load lifts the stone off the plane."""
-    n = np.array([0.0, 1.0, slope]) / np.sqrt(1.0 + slope * slope)  # outward normal of the slope
+    n = slope_normal(slope)
     t = np.asarray(mass, float)[:, None] * gravity[None, :] + np.asarray(force, float)
     tn = t @ n
     tangential = np.linalg.norm(t - tn[:, None] * n[None, :], axis=1)
