@@ -52,16 +52,19 @@ std::string python(const std::string& dir, const std::string& script) {
 }
 
 // Compares two run directories; prints "same" or what differs. DEM arrays and every series but
-// wall_time must be identical; CFD arrays within 1e-12 relative to the field's largest value.
+// the wall times must be identical; CFD arrays within 1e-12 relative to the field's largest value.
 std::string compareRuns(const std::string& dir, const std::string& a, const std::string& b) {
   return python(dir, R"(
 import h5py, numpy as np
-a, b = h5py.File(')" + a + R"(/results.h5', 'r'), h5py.File(')" + b + R"(/results.h5', 'r')
+a, b = h5py.File(')" + a +
+                         R"(/results.h5', 'r'), h5py.File(')" + b + R"(/results.h5', 'r')
 bad = []
 for k in a['series']:
     x, y = a['series'][k][:], b['series'][k][:]
     if k == 'wall_time':
         if not np.all(np.diff(y) >= 0): bad.append('wall_time not monotonic')
+    elif k.endswith('_wall_time'):  # per-step timings: only their rows must match
+        if x.shape != y.shape or not np.all(np.isfinite(y) & (y >= 0)): bad.append('series/%s %s %s' % (k, x.shape, y.shape))
     elif x.shape != y.shape or not np.array_equal(x, y, equal_nan=True): bad.append('series/%s %s %s' % (k, x.shape, y.shape))
 if not np.all(np.diff(b['series/time'][:]) > 0): bad.append('series/time not increasing')
 for k in ['time', 'velocity', 'pressure']:

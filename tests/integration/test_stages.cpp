@@ -145,3 +145,55 @@ TEST(CoupledRun, OneWayLoadRampRaisesTheFluidLoadsOnTheDemAlongAHalfCosine) {
   EXPECT_LT(maxXY, 1e-15) << "N: no horizontal load with drag and pressure gradient off";
   EXPECT_EQ(last, 1.0) << "the stage ends at the full load";
 }
+
+// The wall-time split (status.txt, /series/*_wall_time): a step's exchange is its wall beyond the
+// critical path of the solvers' own compute. A request to one solver costs its wall minus its
+// compute; both at once (the held stages, the parallel scheme) cost the wall minus the slower
+// one's compute. So each step's exchange plus the compute on its critical path fits in the wall
+// between two series rows, and the summary's figures are the sums of the series.
+TEST(CoupledRun, ExchangeIsTheWallBeyondTheSolversComputeOnTheCriticalPath) {
+  for (const std::string scheme : {"staggered", "parallel"}) {
+    SCOPED_TRACE(scheme);
+    const std::string dir = tempDir("timing-" + scheme);
+    const auto r = run({bin("armorflow"), "run", src("tests/integration/configs/tiny.yaml"),
+                        "--out", dir + "/run", "--set", "coupling.scheme=" + scheme},
+                       dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    {
+      std::ofstream py(dir + "/check.py");
+      py << "import sys, h5py, numpy as np\n"
+            "f = h5py.File(sys.argv[1] + '/results.h5', 'r'); s = f['series']\n"
+            "st = {l.split(': ')[0]: l.split(': ')[1] for l in open(sys.argv[1] + "
+            "'/status.txt').read().splitlines()}\n"
+            "a, b, e = (s[k][:] for k in ('dem_compute_wall_time', 'cfd_compute_wall_time', "
+            "'exchange_wall_time'))\n"
+            "assert all(s[k].attrs['unit'].decode() == 's' for k in ('dem_compute_wall_time', "
+            "'cfd_compute_wall_time', 'exchange_wall_time'))\n"
+            "assert np.all(np.isfinite(e)) and np.all(e >= 0) and np.all(a > 0) and np.all(b > 0)\n"
+            "dw = np.diff(s['wall_time'][:]); stage = s['stage'][1:]\n"
+            // one request after the other: the staggered scheme's two-way steps
+            "serial = (stage == 3) if sys.argv[2] == 'staggered' else np.zeros(len(dw), bool)\n"
+            "path = np.where(serial, a[1:] + b[1:], np.maximum(a[1:], b[1:]))\n"
+            "print(int(np.sum(e[1:] + path > dw + 1e-6)), int(serial.sum()),\n"
+            "      abs(e.sum() - float(st['exchange_seconds'])) / max(e.sum(), 1e-9),\n"
+            "      abs(a.sum() - float(st['dem_compute_seconds'])) / a.sum(),\n"
+            "      abs(b.sum() - float(st['cfd_compute_seconds'])) / b.sum(), len(e))\n";
+    }
+    const auto c = run({"/usr/bin/python3", dir + "/check.py", dir + "/run", scheme}, dir);
+    ASSERT_EQ(c.code, 0) << c.err;
+    std::istringstream out(c.out);
+    int overrun = -1, serial = -1, rows = 0;
+    double exch = 1, dem = 1, cfd = 1;
+    out >> overrun >> serial >> exch >> dem >> cfd >> rows;
+    ASSERT_FALSE(out.fail()) << c.out;
+    EXPECT_EQ(overrun, 0) << "steps whose exchange + critical-path compute exceed their wall";
+    if (scheme == "staggered") {
+      EXPECT_GT(serial, 10);
+    }
+    EXPECT_GT(rows, 50);
+    // status.txt prints 6 significant digits
+    EXPECT_LT(exch, 1e-5);
+    EXPECT_LT(dem, 1e-5);
+    EXPECT_LT(cfd, 1e-5);
+  }
+}

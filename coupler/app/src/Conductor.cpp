@@ -121,6 +121,10 @@ class Group {
   std::uint64_t outputIndex_ = 0;
   Clock::time_point wallStart_ = Clock::now(), lastProgress_{};
   double demSeconds_ = 0, cfdSeconds_ = 0, demCompute_ = 0, cfdCompute_ = 0;
+  // Exchange: wall time of the coupled requests beyond the critical path of the solvers' own
+  // compute (a request to one solver: its wall minus its compute; both at once: the wall minus
+  // the slower one's compute). Per step in stepExchange_ (the series), summed in exchange_.
+  double exchange_ = 0, stepExchange_ = 0;
   double plannedEnd_ = 0;
   Stage stage_ = Stage::Unspecified;
   double inlet_ = 0;
@@ -357,13 +361,17 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
     auto t0 = Clock::now();
     cfd_->send(std::move(toCfd), step_, t_);
     cfdReply(awaitAll({cfd_.get()})[0]);
-    cfdSeconds_ += since(t0);
+    const double dtCfd = since(t0);
+    cfdSeconds_ += dtCfd;
     toDem.forces = std::move(*forces_);
     forces_.reset();
     t0 = Clock::now();
     dem_->send(std::move(toDem), step_, t_);
     demReply(awaitAll({dem_.get()})[0]);
-    demSeconds_ += since(t0);
+    const double dtDem = since(t0);
+    demSeconds_ += dtDem;
+    stepExchange_ = std::max(0.0, dtCfd - lastCfd_.computeSeconds) +
+                    std::max(0.0, dtDem - lastDem_.computeSeconds);
   } else {
     if (coupled) {  // parallel: forces of the previous step
       toDem.forces = std::move(*forces_);
@@ -374,13 +382,17 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
       const auto t0 = Clock::now();
       cfd_->send(toCfd, step_, t_);
       cfdReply(awaitAll({cfd_.get()})[0]);
-      cfdSeconds_ += since(t0);
+      const double dtCfd = since(t0);
+      cfdSeconds_ += dtCfd;
       if (!lastCfd_.flow) throw peerError("cfd_service sent no flow field for the one-way stage");
       toDem.flow = std::move(lastCfd_.flow);
       const auto t1 = Clock::now();
       dem_->send(toDem, step_, t_);
       demReply(awaitAll({dem_.get()})[0]);
-      demSeconds_ += since(t1);
+      const double dtDem = since(t1);
+      demSeconds_ += dtDem;
+      stepExchange_ = std::max(0.0, dtCfd - lastCfd_.computeSeconds) +
+                      std::max(0.0, dtDem - lastDem_.computeSeconds);
     } else {
       const auto t0 = Clock::now();
       cfd_->send(toCfd, step_, t_);
@@ -393,8 +405,10 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
       const double a = lastDem_.computeSeconds, b = lastCfd_.computeSeconds;
       demSeconds_ += a + b > 0 ? dt * a / (a + b) : dt / 2;
       cfdSeconds_ += a + b > 0 ? dt * b / (a + b) : dt / 2;
+      stepExchange_ = std::max(0.0, dt - std::max(a, b));
     }
   }
+  exchange_ += stepExchange_;
   t_ = target;
   coupling::StepRecord rec;
   rec.time = t_;
@@ -407,6 +421,9 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
   rec.cfdIterations = lastCfd_.iterations;
   rec.cfdMaxVelocity = lastCfd_.maxVelocity;
   rec.wallTime = since(wallStart_);
+  rec.demComputeWallTime = lastDem_.computeSeconds;
+  rec.cfdComputeWallTime = lastCfd_.computeSeconds;
+  rec.exchangeWallTime = stepExchange_;
   // The probe row goes with the step's row: a step that fails half-way adds neither.
   if (lastCfd_.probes)
     out_->addProbeSample(t_, lastCfd_.probes->velocity, lastCfd_.probes->pressure,
@@ -598,6 +615,7 @@ void Group::carriedFields(G& g, S& c, F&& f) {
   f(g.cfdSeconds_, c.cfdSeconds);
   f(g.demCompute_, c.demCompute);
   f(g.cfdCompute_, c.cfdCompute);
+  f(g.exchange_, c.exchangeSeconds);
   f(g.demState_, c.demState);
   f(g.forces_, c.forces);
 }
@@ -749,9 +767,9 @@ RunSummary Group::run() {
   }
   sum.wallSeconds = since(wallStart_);
   const double exch = (dem_ ? dem_->codecSeconds() : 0) + (cfd_ ? cfd_->codecSeconds() : 0);
-  // Exchange = time in the coupled steps not spent computing in either solver (encode, transfer,
-  // decode on both sides, latency), measured from the coupler's side.
-  sum.exchangeSeconds = std::max(0.0, demSeconds_ + cfdSeconds_ - demCompute_ - cfdCompute_);
+  // Exchange = time in the coupled steps beyond the solvers' compute on the critical path
+  // (encode, transfer, decode on both sides, latency), measured from the coupler's side.
+  sum.exchangeSeconds = exchange_;
   sum.demSeconds = demSeconds_;
   sum.cfdSeconds = cfdSeconds_;
   sum.couplingSteps = step_;

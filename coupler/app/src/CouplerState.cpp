@@ -1,5 +1,6 @@
 #include "CouplerState.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <type_traits>
 
@@ -9,7 +10,7 @@ namespace armorflow::coupler {
 namespace {
 
 constexpr char kMagic[8] = {'A', 'F', 'C', 'P', 'L', 'S', 'T', '\0'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;  // 2: exchangeSeconds
 constexpr std::uint32_t kByteOrder = 0x01020304;
 
 template <class IO>
@@ -141,8 +142,9 @@ class Reader {
 };
 
 // The field order, in one place for both directions (S is CouplerState or const CouplerState).
+// Version 1 had no exchangeSeconds.
 template <class IO, class S>
-void allFields(IO& io, S& s) {
+void allFields(IO& io, S& s, std::uint32_t version) {
   io(s.configCrc);
   io(s.demTimeStep), io(s.cfdTimeStep), io(s.interval), io(s.substeps);
   io(s.time), io(s.step), io(s.nextOutput), io(s.nextCheckpoint), io(s.outputIndex);
@@ -150,6 +152,7 @@ void allFields(IO& io, S& s) {
   io(s.cfdStableTimeStep), io(s.cfdResidual), io(s.cfdMaxVelocity), io(s.cfdIterations);
   io(s.demStableTimeStep), io(s.demKineticEnergy), io(s.stage), io(s.inlet);
   io(s.wallSeconds), io(s.demSeconds), io(s.cfdSeconds), io(s.demCompute), io(s.cfdCompute);
+  if (version >= 2) io(s.exchangeSeconds);
   io(s.output.seriesRows), io(s.output.probeRows), io(s.output.snapshots);
   io(s.demState), io(s.forces);
 }
@@ -160,7 +163,7 @@ std::string CouplerState::serialize() const {
   Writer w;
   for (char c : kMagic) w(c);
   w(kVersion), w(kByteOrder), w(static_cast<std::uint32_t>(sizeof(double)));
-  allFields(w, *this);
+  allFields(w, *this, kVersion);
   return w.take();
 }
 
@@ -171,14 +174,17 @@ CouplerState CouplerState::parse(const std::string& bytes, const std::string& fi
   if (std::memcmp(magic, kMagic, 8) != 0) r.fail("not an ArmorFlow coupler state (bad magic)");
   std::uint32_t version = 0, order = 0, dsize = 0;
   r(version), r(order), r(dsize);
-  if (version != kVersion)
-    r.fail("coupler state version " + std::to_string(version) + ", this build reads version " +
-           std::to_string(kVersion));
+  if (version < 1 || version > kVersion)
+    r.fail("coupler state version " + std::to_string(version) +
+           ", this build reads versions 1 to " + std::to_string(kVersion));
   if (order != kByteOrder || dsize != sizeof(double))
     r.fail("written on a machine with another byte order or double size");
   CouplerState s;
-  allFields(r, s);
+  allFields(r, s, version);
   r.finish();
+  // Version 1 counted the exchange as the coupled requests' wall minus both solvers' compute.
+  if (version == 1)
+    s.exchangeSeconds = std::max(0.0, s.demSeconds + s.cfdSeconds - s.demCompute - s.cfdCompute);
   return s;
 }
 

@@ -40,6 +40,7 @@ struct CouplerState {
   double inlet = 0;  // m/s
   // Wall-time accounting (s).
   double wallSeconds = 0, demSeconds = 0, cfdSeconds = 0, demCompute = 0, cfdCompute = 0;
+  double exchangeSeconds = 0;       // beyond the solvers' compute on the critical path (Conductor)
   coupling::OutputPosition output;  // results.h5 up to here belongs to the checkpoint
   std::optional<wire::ParticleData> demState;  // the DEM's latest state (to the CFD next)
   std::optional<wire::ForceData> forces;       // forces of the previous step (parallel scheme)

@@ -434,6 +434,17 @@ void RunOutput::writeBuffers(long fileIdLong) {
     appendRows(g, "cfd_iterations", col([](const StepRecord& s) { return s.cfdIterations; }), {}, "1");
     appendRows(g, "cfd_max_velocity", col([](const StepRecord& s) { return s.cfdMaxVelocity; }), {}, "m/s");
     appendRows(g, "wall_time", col([](const StepRecord& s) { return s.wallTime; }), {}, "s");
+    // Timing columns added later: a run resumed from an older file gets NaN rows before them.
+    auto timing = [&](const char* name, std::vector<double> v) {
+      if (seriesRows_ > 0 && H5Lexists(g, name, H5P_DEFAULT) <= 0)
+        appendRows(g, name,
+                   std::vector<double>(seriesRows_, std::numeric_limits<double>::quiet_NaN()), {},
+                   "s");
+      appendRows(g, name, v, {}, "s");
+    };
+    timing("dem_compute_wall_time", col([](const StepRecord& s) { return s.demComputeWallTime; }));
+    timing("cfd_compute_wall_time", col([](const StepRecord& s) { return s.cfdComputeWallTime; }));
+    timing("exchange_wall_time", col([](const StepRecord& s) { return s.exchangeWallTime; }));
     H5Gclose(g);
     seriesRows_ += steps_.size();
     steps_.clear();

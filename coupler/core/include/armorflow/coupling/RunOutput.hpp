@@ -34,6 +34,9 @@ struct StepRecord {
   double cfdIterations = 0;
   double cfdMaxVelocity = 0;   // m/s
   double wallTime = 0;         // s since the start of the run
+  // s of this step: each solver's own compute (AdvanceReply.compute_seconds) and the exchange
+  // beyond the critical path of the two (Conductor).
+  double demComputeWallTime = 0, cfdComputeWallTime = 0, exchangeWallTime = 0;
 };
 
 // How much of results.h5 is on disk: what a checkpoint records, and what a resumed run keeps.
