@@ -87,14 +87,51 @@ TEST(CommandLine, UnknownLogLevelIsRefusedNamingTheOptionAndTheValue) {
   EXPECT_NE(s.err.find("verbose"), std::string::npos) << s.err;
 }
 
-TEST(CoupledRun, ParallelSchemeGivesTheSameStagesAndKeepsClocksInStep) {
-  const std::string dir = tempDir("parallel");
-  const auto r = run({bin("armorflow"), "run", src("tests/integration/configs/tiny.yaml"), "--out",
-                      dir + "/run", "--set", "coupling.scheme=parallel"},
-                     dir);
-  ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(h5py(dir + "/run/results.h5", "sorted(set(int(s) for s in f['series/stage'][:]))"),
-            "[1, 2, 3, 4]");
+// The parallel scheme: both solvers advance at once and the DEM takes the forces of the previous
+// coupling step. So in each two-way stage the DEM's first step is staggered (no forces yet) and
+// its second step applies exactly the forces of the first (the CFD's forces of step 1, computed
+// with the DEM's state before it), while from then on every step's forces are new. The staggered
+// scheme applies new forces in every step. Checked on the fluid force the DEM reports in a
+// snapshot after every coupling step.
+TEST(CoupledRun, ParallelSchemeGivesTheSameStagesAndLagsTheForcesByOneStep) {
+  for (const std::string scheme : {"parallel", "staggered"}) {
+    SCOPED_TRACE(scheme);
+    const std::string dir = tempDir("lag-" + scheme);
+    const auto r =
+        run({bin("armorflow"), "run", src("tests/integration/configs/tiny.yaml"), "--out",
+             dir + "/run", "--set", "coupling.scheme=" + scheme, "--set", "output.interval=1e-5"},
+            dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const std::string h5 = dir + "/run/results.h5";
+    EXPECT_EQ(h5py(h5, "sorted(set(int(s) for s in f['series/stage'][:]))"), "[1, 2, 3, 4]");
+    {
+      std::ofstream py(dir + "/check.py");
+      py << "import sys, h5py, numpy as np\n"
+            "f = h5py.File(sys.argv[1], 'r'); out = []\n"
+            "snaps = [f['snapshots'][k] for k in sorted(f['snapshots'])]\n"
+            "two = [s for s in snaps if int(s.attrs['stage'][0]) == 3]\n"
+            "for a, b in zip(two, two[1:]):\n"
+            "    if float(b.attrs['time'][0]) - float(a.attrs['time'][0]) < 1e-9: continue  # "
+            "step-end copy\n"
+            "    out.append(int(np.array_equal(a['dem/fluid_force'][:], "
+            "b['dem/fluid_force'][:])))\n"
+            "print(len(two), sum(out), ''.join(map(str, out)))\n";
+    }
+    const auto c = run({"/usr/bin/python3", dir + "/check.py", h5}, dir);
+    ASSERT_EQ(c.code, 0) << c.err;
+    std::istringstream out(c.out);
+    int snaps = 0, repeats = -1;
+    std::string pattern;
+    out >> snaps >> repeats >> pattern;
+    ASSERT_FALSE(out.fail()) << c.out;
+    EXPECT_GT(snaps, 20) << c.out;
+    // Two two-way stages (two flow steps): in the parallel scheme one repeat at each stage's start.
+    EXPECT_EQ(repeats, scheme == "parallel" ? 2 : 0) << c.out;
+    if (scheme == "parallel") {
+      EXPECT_EQ(pattern.rfind("10", 0), 0u)
+          << "the repeat must be the stage's second step: " << c.out;
+    }
+  }
 }
 
 // The one-way load ramp (coupling.one_way.ramp, Advance.load_factor): the DEM applies

@@ -354,7 +354,10 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
     lastCfd_ = std::move(*r);
   };
 
-  const bool parallel = s_.scheme == "parallel" && !(coupled && !forces_);
+  // The parallel scheme's first two-way step of a stage is staggered: there are no forces of a
+  // previous step yet (enterPhase clears them at a two-way stage's start).
+  const bool parallelScheme = s_.scheme == "parallel";
+  const bool parallel = parallelScheme && !(coupled && !forces_);
   if (coupled && !parallel) {
     // Staggered: the CFD advances with the DEM's latest porosity and returns the forces on the
     // particles; then the DEM advances under those forces.
@@ -363,8 +366,12 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
     cfdReply(awaitAll({cfd_.get()})[0]);
     const double dtCfd = since(t0);
     cfdSeconds_ += dtCfd;
-    toDem.forces = std::move(*forces_);
-    forces_.reset();
+    if (parallelScheme) {
+      toDem.forces = *forces_;  // a copy: the next (parallel) step's DEM gets these forces too
+    } else {
+      toDem.forces = std::move(*forces_);
+      forces_.reset();
+    }
     t0 = Clock::now();
     dem_->send(std::move(toDem), step_, t_);
     demReply(awaitAll({dem_.get()})[0]);
