@@ -401,9 +401,11 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
       stepExchange_ = std::max(0.0, dtCfd - lastCfd_.computeSeconds) +
                       std::max(0.0, dtDem - lastDem_.computeSeconds);
     } else {
+      // The DEM's request first: it is the small one (forces; the CFD's carries the porosity),
+      // so the DEM starts computing without waiting for the encoding of the other.
       const auto t0 = Clock::now();
-      cfd_->send(toCfd, step_, t_);
       dem_->send(toDem, step_, t_);
+      cfd_->send(toCfd, step_, t_);
       auto r = awaitAll({dem_.get(), cfd_.get()});
       const double dt = since(t0);
       demReply(std::move(r[0]));

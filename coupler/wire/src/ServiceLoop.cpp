@@ -1,6 +1,9 @@
 #include "armorflow/wire/ServiceLoop.hpp"
 
+#include <condition_variable>
+#include <functional>
 #include <future>
+#include <mutex>
 #include <thread>
 
 #include "armorflow/common/Endpoint.hpp"
@@ -24,6 +27,54 @@ const char* serviceStateName(ServiceState s) {
 }
 
 namespace {
+
+// One thread computes every request while the service loop keeps the heartbeats going. A thread
+// per request (std::async) paid its start-up in every coupling step, and OpenMP keeps its thread
+// team per calling thread, so a multi-threaded solver also built a new team each step.
+class RequestWorker {
+ public:
+  RequestWorker() : thread_([this] { loop(); }) {}
+  RequestWorker(const RequestWorker&) = delete;
+  RequestWorker& operator=(const RequestWorker&) = delete;
+  ~RequestWorker() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      quit_ = true;
+    }
+    wake_.notify_one();
+    thread_.join();
+  }
+  // One request at a time: the caller waits for the future before it submits the next.
+  std::future<Message> submit(std::function<Message()> work) {
+    std::packaged_task<Message()> task(std::move(work));
+    auto result = task.get_future();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      task_ = std::move(task);
+    }
+    wake_.notify_one();
+    return result;
+  }
+
+ private:
+  void loop() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (true) {
+      wake_.wait(lock, [this] { return quit_ || task_.valid(); });
+      if (!task_.valid()) return;  // quit and nothing left to do
+      auto task = std::move(task_);
+      task_ = std::packaged_task<Message()>();
+      lock.unlock();
+      task();  // an exception goes into the future
+      lock.lock();
+    }
+  }
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::packaged_task<Message()> task_;
+  bool quit_ = false;
+  std::thread thread_;  // last: starts after the members it uses
+};
 
 // Which requests each state accepts (Shutdown is accepted in every state).
 const char* allowedIn(ServiceState s) {
@@ -103,6 +154,7 @@ int runService(const ServiceOptions& opt, SolverHandler& handler) {
   std::uint64_t received = 0;  // messages from the coupler (a refused client delivers none)
 
   ServiceState state = ServiceState::AwaitHello;
+  RequestWorker worker;
   auto lastHeard = std::chrono::steady_clock::now();
   std::uint64_t step = 0;
   double time = 0.0;
@@ -163,8 +215,8 @@ int runService(const ServiceOptions& opt, SolverHandler& handler) {
     step = m.header.step;
     time = m.header.time;
 
-    // Compute the reply on a worker thread; keep heartbeats going meanwhile.
-    auto work = std::async(std::launch::async, [&]() -> Message {
+    // Compute the reply on the worker thread; keep heartbeats going meanwhile.
+    auto work = worker.submit([&]() -> Message {
       Message reply;
       reply.header.step = m.header.step;
       reply.header.time = m.header.time;
