@@ -234,3 +234,57 @@ TEST(CoupledRun, ExchangeIsTheWallBeyondTheSolversComputeOnTheCriticalPath) {
     EXPECT_LT(cfd, 1e-5);
   }
 }
+
+// The parallel scheme sends the DEM's next two-way request as soon as the CFD's forces are in,
+// before the DEM's reply (Conductor: mayPipeline), when no output or checkpoint comes between
+// the two steps. The data flow is the same, so the results must be the same bit for bit as
+// those of a run whose output after every step keeps every request in its own step. Stiff
+// contacts (kn = 1e8 N/m) make the DEM's steps here about 15x the CFD's, so the CFD's reply
+// comes first and requests do go out ahead.
+TEST(CoupledRun, ParallelSchemeSendsTheDemsNextRequestAheadWithTheSameResults) {
+  const std::string dir = tempDir("ahead");
+  std::string ahead[2];
+  const char* intervals[2] = {"1e-5", "10"};
+  for (int i = 0; i < 2; ++i) {
+    const auto r =
+        run({bin("armorflow"), "run", src("tests/integration/configs/tiny.yaml"), "--out",
+             dir + "/run" + std::to_string(i), "--set", "coupling.scheme=parallel", "--set",
+             std::string("output.interval=") + intervals[i], "--set", "dem.contact.stone.kn=1e8",
+             "--set", "dem.contact.stone.ks=1e8", "--set", "dem.contact.wall.kn=1e8", "--set",
+             "dem.contact.wall.ks=1e8"},
+            dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const std::string st = readFile(dir + "/run" + std::to_string(i) + "/status.txt");
+    const auto p = st.find("dem_requests_sent_ahead: ");
+    ASSERT_NE(p, std::string::npos) << st;
+    ahead[i] = st.substr(p + 25, st.find('\n', p) - p - 25);
+  }
+  EXPECT_EQ(ahead[0], "0") << "an output after every step leaves nothing to send ahead";
+  EXPECT_GT(std::stoi(ahead[1]), 20) << "of about 58 two-way steps that may go ahead";
+  {
+    std::ofstream py(dir + "/check.py");
+    py << "import sys, h5py, numpy as np\n"
+          "a, b = (h5py.File(p, 'r') for p in sys.argv[1:3])\n"
+          "bad = [k for k in a['series'] if not k.endswith('wall_time') and not "
+          "np.array_equal(a['series'][k][:], b['series'][k][:], equal_nan=True)]\n"
+          "ta = {float(s.attrs['time'][0]): s for s in a['snapshots'].values()}\n"
+          "tb = {float(s.attrs['time'][0]): s for s in b['snapshots'].values()}\n"
+          "common = sorted(set(ta) & set(tb))\n"
+          "for t in common:\n"
+          "    for g in ('dem', 'cfd'):\n"
+          "        for n in ta[t][g]:\n"
+          "            if not np.array_equal(ta[t][g][n][()], tb[t][g][n][()]): bad.append('%s/%s "
+          "at %g' % "
+          "(g, n, t))\n"
+          "print(len(common), len(bad), bad[:5])\n";
+  }
+  const auto c = run(
+      {"/usr/bin/python3", dir + "/check.py", dir + "/run0/results.h5", dir + "/run1/results.h5"},
+      dir);
+  ASSERT_EQ(c.code, 0) << c.err;
+  std::istringstream out(c.out);
+  int common = 0, bad = -1;
+  out >> common >> bad;
+  EXPECT_GE(common, 3) << c.out;  // the run's start and each flow step's end
+  EXPECT_EQ(bad, 0) << c.out;
+}

@@ -93,7 +93,11 @@ class Group {
   void writeRunningStatus() const;
   std::string lastCheckpointText() const;
   // One coupling step of `stage` to `target`: requests to the CFD and DEM per the scheme.
-  void step(Stage stage, double target, double inlet, bool newStage);
+  // `nextTarget`: the end of the next coupling step when it is a two-way step of the same stage
+  // (the parallel scheme may then send the DEM's next request early, see step()).
+  void step(Stage stage, double target, double inlet, bool newStage,
+            std::optional<double> nextTarget = std::nullopt);
+  bool mayPipeline(double target) const;
   void checkClock(const PeerLink& p, double reached, double target) const;
   void output(bool force);
   void progress(const char* stage, bool force);
@@ -125,6 +129,9 @@ class Group {
   // compute (a request to one solver: its wall minus its compute; both at once: the wall minus
   // the slower one's compute). Per step in stepExchange_ (the series), summed in exchange_.
   double exchange_ = 0, stepExchange_ = 0;
+  // The parallel scheme's pipelined DEM request: the end time of the step it was sent for.
+  std::optional<double> demSentFor_;
+  std::uint64_t demSentAhead_ = 0;  // how many (status.txt)
   double plannedEnd_ = 0;
   Stage stage_ = Stage::Unspecified;
   double inlet_ = 0;
@@ -300,7 +307,22 @@ void Group::checkClock(const PeerLink& p, double reached, double target) const {
                           << " s (both solvers must end each step at the same time)");
 }
 
-void Group::step(Stage stage, double target, double inlet, bool newStage) {
+// The parallel scheme can send the DEM's request of the next two-way step as soon as the CFD's
+// forces of this one are in, before the DEM's reply to this one: the DEM then finds it waiting and
+// goes on without a round trip through the coupler, and the data flow is unchanged (the DEM's step
+// n+1 takes the CFD's forces of step n, the CFD's step n+1 the DEM's state of step n). Only when
+// nothing else must reach the DEM between the two steps: no output, no checkpoint, no test kill,
+// no stop request.
+bool Group::mayPipeline(double target) const {
+  if (s_.scheme != "parallel" || !forces_) return false;
+  if (s_.outputInterval > 0 && target + 1e-12 >= nextOutput_) return false;
+  if (s_.checkpointInterval > 0 && target + 1e-12 >= nextCheckpoint_) return false;
+  if (killAtStep_ && step_ + 1 == *killAtStep_) return false;
+  return !(o_.stop && o_.stop->load());
+}
+
+void Group::step(Stage stage, double target, double inlet, bool newStage,
+                 std::optional<double> nextTarget) {
   if (killAtStep_ && step_ + 1 == *killAtStep_) ::raise(SIGKILL);  // test hook
   stage_ = stage;
   inlet_ = inlet;
@@ -357,7 +379,15 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
   // The parallel scheme's first two-way step of a stage is staggered: there are no forces of a
   // previous step yet (enterPhase clears them at a two-way stage's start).
   const bool parallelScheme = s_.scheme == "parallel";
-  const bool parallel = parallelScheme && !(coupled && !forces_);
+  // This step's DEM request may have gone out during the last step (mayPipeline).
+  const bool demSent =
+      demSentFor_ && std::fabs(*demSentFor_ - target) <= 1e-12 * std::max(1.0, std::fabs(target));
+  if (demSentFor_ && !demSent)
+    throw Error(ExitCode::Internal,
+                fmt() << "the DEM's request sent ahead was for t = " << *demSentFor_
+                      << " s, the step ends at t = " << target << " s");
+  demSentFor_.reset();
+  const bool parallel = parallelScheme && !(coupled && !forces_ && !demSent);
   if (coupled && !parallel) {
     // Staggered: the CFD advances with the DEM's latest porosity and returns the forces on the
     // particles; then the DEM advances under those forces.
@@ -380,7 +410,7 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
     stepExchange_ = std::max(0.0, dtCfd - lastCfd_.computeSeconds) +
                     std::max(0.0, dtDem - lastDem_.computeSeconds);
   } else {
-    if (coupled) {  // parallel: forces of the previous step
+    if (coupled && !demSent) {  // parallel: forces of the previous step
       toDem.forces = std::move(*forces_);
       forces_.reset();
     }
@@ -404,12 +434,44 @@ void Group::step(Stage stage, double target, double inlet, bool newStage) {
       // The DEM's request first: it is the small one (forces; the CFD's carries the porosity),
       // so the DEM starts computing without waiting for the encoding of the other.
       const auto t0 = Clock::now();
-      dem_->send(toDem, step_, t_);
+      if (!demSent) dem_->send(toDem, step_, t_);
       cfd_->send(toCfd, step_, t_);
-      auto r = awaitAll({dem_.get(), cfd_.get()});
+      if (coupled && nextTarget) {
+        // The CFD's forces usually come first: the DEM's next request can then go out at once.
+        bool haveDem = false, haveCfd = false;
+        while (!haveDem || !haveCfd) {
+          if (!haveDem) {
+            if (auto m = dem_->poll(std::chrono::milliseconds(haveCfd ? 50 : 2))) {
+              demReply(std::move(*m));
+              haveDem = true;
+            }
+          } else {
+            dem_->checkAlive();
+          }
+          if (!haveCfd) {
+            if (auto m = cfd_->poll(std::chrono::milliseconds(haveDem ? 50 : 2))) {
+              cfdReply(std::move(*m));
+              haveCfd = true;
+              if (!haveDem && mayPipeline(target)) {
+                Advance next{Stage::TwoWay, *nextTarget,  inlet,        false,
+                             std::nullopt,  std::nullopt, std::nullopt, std::nullopt};
+                next.forces = std::move(*forces_);
+                forces_.reset();
+                dem_->send(std::move(next), step_ + 1, target);
+                demSentFor_ = *nextTarget;
+                ++demSentAhead_;
+              }
+            }
+          } else {
+            cfd_->checkAlive();
+          }
+        }
+      } else {
+        auto r = awaitAll({dem_.get(), cfd_.get()});
+        demReply(std::move(r[0]));
+        cfdReply(std::move(r[1]));
+      }
       const double dt = since(t0);
-      demReply(std::move(r[0]));
-      cfdReply(std::move(r[1]));
       // Concurrent: attribute the wall time by the solvers' own compute shares.
       const double a = lastDem_.computeSeconds, b = lastCfd_.computeSeconds;
       demSeconds_ += a + b > 0 ? dt * a / (a + b) : dt / 2;
@@ -504,7 +566,8 @@ void Group::advanceSchedule() {
   const auto stepOf = [&](Stage stage, long n, double inlet, Phase next) {
     if (cur_.phaseSteps >= n) return enterPhase(next);
     const long i = cur_.phaseSteps + 1;
-    step(stage, target(i), inlet, i == 1);
+    step(stage, target(i), inlet, i == 1,
+         stage == Stage::TwoWay && i < n ? std::optional<double>(target(i + 1)) : std::nullopt);
     cur_.phaseSteps = i;
     if (i >= n) enterPhase(next);
   };
@@ -785,11 +848,12 @@ RunSummary Group::run() {
   sum.simulatedTime = t_ - s_.startTime;
   // Status file: what happened, for scripts and for a person opening the run directory later.
   std::ostringstream st;
-  st << "state: finished\nexit_code: " << sum.exitCode << "\nmessage: " << sum.message << "\nwall_seconds: "
-     << sum.wallSeconds << "\ndem_seconds: " << demSeconds_ << "\ncfd_seconds: " << cfdSeconds_
-     << "\ndem_compute_seconds: " << demCompute_ << "\ncfd_compute_seconds: " << cfdCompute_
-     << "\ncoupler_codec_seconds: " << exch << "\nexchange_seconds: " << sum.exchangeSeconds
-     << "\ncoupling_steps: " << step_
+  st << "state: finished\nexit_code: " << sum.exitCode << "\nmessage: " << sum.message
+     << "\nwall_seconds: " << sum.wallSeconds << "\ndem_seconds: " << demSeconds_
+     << "\ncfd_seconds: " << cfdSeconds_ << "\ndem_compute_seconds: " << demCompute_
+     << "\ncfd_compute_seconds: " << cfdCompute_ << "\ncoupler_codec_seconds: " << exch
+     << "\nexchange_seconds: " << sum.exchangeSeconds << "\ncoupling_steps: " << step_
+     << "\ndem_requests_sent_ahead: " << demSentAhead_
      << "\nsimulated_seconds: " << sum.simulatedTime;
   if (out_) {
     const auto pos = out_->position();

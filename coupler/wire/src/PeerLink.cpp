@@ -45,8 +45,8 @@ void PeerLink::send(Body body, std::uint64_t step, double time) {
   }
   lastSent_ = std::chrono::steady_clock::now();
   if (!isPing) {
-    if (!awaiting_) lastHeard_ = lastSent_;  // the silence clock starts with the request
-    awaiting_ = true;
+    if (outstanding_ == 0) lastHeard_ = lastSent_;  // the silence clock starts with the request
+    ++outstanding_;
   }
 }
 
@@ -71,7 +71,7 @@ void PeerLink::checkAlive() {
                                     "than the limit of " +
                                     std::to_string(opt_.maxMessageBytes) + " bytes)");
   }
-  if (!awaiting_) {
+  if (outstanding_ == 0) {
     if (secondsSince(lastSent_) > 2.0) send(Heartbeat{0.0}, lastHeader_.step, lastHeader_.time);
     return;
   }
@@ -93,7 +93,7 @@ std::optional<Message> PeerLink::poll(std::chrono::milliseconds timeout) {
     lastHeard_ = std::chrono::steady_clock::now();
     if (std::holds_alternative<Heartbeat>(m->body)) return std::nullopt;
     gotFirst_ = true;
-    awaiting_ = false;
+    if (outstanding_ > 0) --outstanding_;
     if (auto* e = std::get_if<ErrorMsg>(&m->body)) {
       const auto code = e->code >= 1 && e->code <= 8 ? static_cast<ExitCode>(e->code) : ExitCode::Peer;
       throw Error(code, opt_.name + " reported an error: " + e->text);

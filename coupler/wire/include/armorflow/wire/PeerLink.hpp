@@ -56,7 +56,7 @@ class PeerLink {
   // reply is outstanding (an idle service sends nothing). An idle peer is pinged with a
   // Heartbeat every few seconds so that it knows the coupler is alive.
   void checkAlive();
-  bool awaitingReply() const { return awaiting_; }
+  bool awaitingReply() const { return outstanding_ > 0; }
   const Header& lastHeader() const { return lastHeader_; }
   const std::string& name() const { return opt_.name; }
   const PeerOptions& options() const { return opt_; }
@@ -74,7 +74,8 @@ class PeerLink {
   std::chrono::steady_clock::time_point lastHeard_;
   Header lastHeader_;
   bool gotFirst_ = false;
-  bool awaiting_ = false;
+  std::size_t outstanding_ =
+      0;  // requests sent whose reply has not come (more than one: pipelined)
   std::chrono::steady_clock::time_point lastSent_;
 };
 
