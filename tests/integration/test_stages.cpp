@@ -8,6 +8,19 @@
 
 using namespace armorflow::testing;
 
+namespace {
+// Writes a Python check (h5py, numpy) to DIR/check.py and runs it with `args`.
+Result pythonCheck(const std::string& dir, const std::string& script,
+                   std::vector<std::string> args) {
+  {
+    std::ofstream py(dir + "/check.py");
+    py << script;
+  }
+  args.insert(args.begin(), {"/usr/bin/python3", dir + "/check.py"});
+  return run(args, dir);
+}
+}  // namespace
+
 TEST(CoupledRun, AllStagesOnLoopbackWriteReadableResults) {
   const std::string dir = tempDir("stages");
   const auto r = run(
@@ -104,20 +117,19 @@ TEST(CoupledRun, ParallelSchemeGivesTheSameStagesAndLagsTheForcesByOneStep) {
     ASSERT_EQ(r.code, 0) << r.err;
     const std::string h5 = dir + "/run/results.h5";
     EXPECT_EQ(h5py(h5, "sorted(set(int(s) for s in f['series/stage'][:]))"), "[1, 2, 3, 4]");
-    {
-      std::ofstream py(dir + "/check.py");
-      py << "import sys, h5py, numpy as np\n"
-            "f = h5py.File(sys.argv[1], 'r'); out = []\n"
-            "snaps = [f['snapshots'][k] for k in sorted(f['snapshots'])]\n"
-            "two = [s for s in snaps if int(s.attrs['stage'][0]) == 3]\n"
-            "for a, b in zip(two, two[1:]):\n"
-            "    if float(b.attrs['time'][0]) - float(a.attrs['time'][0]) < 1e-9: continue  # "
-            "step-end copy\n"
-            "    out.append(int(np.array_equal(a['dem/fluid_force'][:], "
-            "b['dem/fluid_force'][:])))\n"
-            "print(len(two), sum(out), ''.join(map(str, out)))\n";
-    }
-    const auto c = run({"/usr/bin/python3", dir + "/check.py", h5}, dir);
+    const auto c = pythonCheck(
+        dir,
+        "import sys, h5py, numpy as np\n"
+        "f = h5py.File(sys.argv[1], 'r'); out = []\n"
+        "snaps = [f['snapshots'][k] for k in sorted(f['snapshots'])]\n"
+        "two = [s for s in snaps if int(s.attrs['stage'][0]) == 3]\n"
+        "for a, b in zip(two, two[1:]):\n"
+        "    if float(b.attrs['time'][0]) - float(a.attrs['time'][0]) < 1e-9: continue  # "
+        "step-end copy\n"
+        "    out.append(int(np.array_equal(a['dem/fluid_force'][:], "
+        "b['dem/fluid_force'][:])))\n"
+        "print(len(two), sum(out), ''.join(map(str, out)))\n",
+        {h5});
     ASSERT_EQ(c.code, 0) << c.err;
     std::istringstream out(c.out);
     int snaps = 0, repeats = -1;
@@ -152,25 +164,24 @@ TEST(CoupledRun, OneWayLoadRampRaisesTheFluidLoadsOnTheDemAlongAHalfCosine) {
   EXPECT_NE((r.out + r.err).find("rise from 0 to full over 0.08 s"), std::string::npos) << r.err;
   const std::string h5 = dir + "/run/results.h5";
   // t0: the end of the pre-flow = the start of the one-way stage.
-  {
-    std::ofstream py(dir + "/check.py");
-    py << "import sys, h5py, numpy as np\n"
-          "f = h5py.File(sys.argv[1], 'r')\n"
-          "st = f['series/stage'][:]; t = f['series/time'][:]; i = int(np.argmax(st == 2)); t0 = "
-          "t[i - 1]\n"
-          "rows = []\n"
-          "for k in f['snapshots']:\n"
-          "    s = f['snapshots'][k]\n"
-          "    if int(s.attrs['stage'][0]) != 2: continue\n"
-          "    tt = float(s.attrs['time'][0]) - t0; lam = 0.5 * (1 - np.cos(np.pi * min(tt, 0.08) "
-          "/ 0.08))\n"
-          "    full = 1000 * 9.81 * s['dem/volume'][:]\n"
-          "    rows.append((lam, float(np.abs(s['dem/fluid_force'][:, 2] - lam * full).max()),\n"
-          "                 float(np.abs(s['dem/fluid_force'][:, :2]).max())))\n"
-          "print(len(rows), sum(1 for x in rows if 0.05 < x[0] < 0.95), max(x[1] for x in rows),\n"
-          "      max(x[2] for x in rows), rows[-1][0])\n";
-  }
-  const auto c = run({"/usr/bin/python3", dir + "/check.py", h5}, dir);
+  const auto c = pythonCheck(
+      dir,
+      "import sys, h5py, numpy as np\n"
+      "f = h5py.File(sys.argv[1], 'r')\n"
+      "st = f['series/stage'][:]; t = f['series/time'][:]; i = int(np.argmax(st == 2)); t0 = "
+      "t[i - 1]\n"
+      "rows = []\n"
+      "for k in f['snapshots']:\n"
+      "    s = f['snapshots'][k]\n"
+      "    if int(s.attrs['stage'][0]) != 2: continue\n"
+      "    tt = float(s.attrs['time'][0]) - t0; lam = 0.5 * (1 - np.cos(np.pi * min(tt, 0.08) "
+      "/ 0.08))\n"
+      "    full = 1000 * 9.81 * s['dem/volume'][:]\n"
+      "    rows.append((lam, float(np.abs(s['dem/fluid_force'][:, 2] - lam * full).max()),\n"
+      "                 float(np.abs(s['dem/fluid_force'][:, :2]).max())))\n"
+      "print(len(rows), sum(1 for x in rows if 0.05 < x[0] < 0.95), max(x[1] for x in rows),\n"
+      "      max(x[2] for x in rows), rows[-1][0])\n",
+      {h5});
   ASSERT_EQ(c.code, 0) << c.err;
   std::istringstream out(c.out);
   int n = 0, inside = 0;
@@ -196,27 +207,26 @@ TEST(CoupledRun, ExchangeIsTheWallBeyondTheSolversComputeOnTheCriticalPath) {
                         "--out", dir + "/run", "--set", "coupling.scheme=" + scheme},
                        dir);
     ASSERT_EQ(r.code, 0) << r.err;
-    {
-      std::ofstream py(dir + "/check.py");
-      py << "import sys, h5py, numpy as np\n"
-            "f = h5py.File(sys.argv[1] + '/results.h5', 'r'); s = f['series']\n"
-            "st = {l.split(': ')[0]: l.split(': ')[1] for l in open(sys.argv[1] + "
-            "'/status.txt').read().splitlines()}\n"
-            "a, b, e = (s[k][:] for k in ('dem_compute_wall_time', 'cfd_compute_wall_time', "
-            "'exchange_wall_time'))\n"
-            "assert all(s[k].attrs['unit'].decode() == 's' for k in ('dem_compute_wall_time', "
-            "'cfd_compute_wall_time', 'exchange_wall_time'))\n"
-            "assert np.all(np.isfinite(e)) and np.all(e >= 0) and np.all(a > 0) and np.all(b > 0)\n"
-            "dw = np.diff(s['wall_time'][:]); stage = s['stage'][1:]\n"
-            // one request after the other: the staggered scheme's two-way steps
-            "serial = (stage == 3) if sys.argv[2] == 'staggered' else np.zeros(len(dw), bool)\n"
-            "path = np.where(serial, a[1:] + b[1:], np.maximum(a[1:], b[1:]))\n"
-            "print(int(np.sum(e[1:] + path > dw + 1e-6)), int(serial.sum()),\n"
-            "      abs(e.sum() - float(st['exchange_seconds'])) / max(e.sum(), 1e-9),\n"
-            "      abs(a.sum() - float(st['dem_compute_seconds'])) / a.sum(),\n"
-            "      abs(b.sum() - float(st['cfd_compute_seconds'])) / b.sum(), len(e))\n";
-    }
-    const auto c = run({"/usr/bin/python3", dir + "/check.py", dir + "/run", scheme}, dir);
+    const auto c = pythonCheck(
+        dir,
+        "import sys, h5py, numpy as np\n"
+        "f = h5py.File(sys.argv[1] + '/results.h5', 'r'); s = f['series']\n"
+        "st = {l.split(': ')[0]: l.split(': ')[1] for l in open(sys.argv[1] + "
+        "'/status.txt').read().splitlines()}\n"
+        "a, b, e = (s[k][:] for k in ('dem_compute_wall_time', 'cfd_compute_wall_time', "
+        "'exchange_wall_time'))\n"
+        "assert all(s[k].attrs['unit'].decode() == 's' for k in ('dem_compute_wall_time', "
+        "'cfd_compute_wall_time', 'exchange_wall_time'))\n"
+        "assert np.all(np.isfinite(e)) and np.all(e >= 0) and np.all(a > 0) and np.all(b > 0)\n"
+        "dw = np.diff(s['wall_time'][:]); stage = s['stage'][1:]\n"
+        // one request after the other: the staggered scheme's two-way steps
+        "serial = (stage == 3) if sys.argv[2] == 'staggered' else np.zeros(len(dw), bool)\n"
+        "path = np.where(serial, a[1:] + b[1:], np.maximum(a[1:], b[1:]))\n"
+        "print(int(np.sum(e[1:] + path > dw + 1e-6)), int(serial.sum()),\n"
+        "      abs(e.sum() - float(st['exchange_seconds'])) / max(e.sum(), 1e-9),\n"
+        "      abs(a.sum() - float(st['dem_compute_seconds'])) / a.sum(),\n"
+        "      abs(b.sum() - float(st['cfd_compute_seconds'])) / b.sum(), len(e))\n",
+        {dir + "/run", scheme});
     ASSERT_EQ(c.code, 0) << c.err;
     std::istringstream out(c.out);
     int overrun = -1, serial = -1, rows = 0;
@@ -261,26 +271,23 @@ TEST(CoupledRun, ParallelSchemeSendsTheDemsNextRequestAheadWithTheSameResults) {
   }
   EXPECT_EQ(ahead[0], "0") << "an output after every step leaves nothing to send ahead";
   EXPECT_GT(std::stoi(ahead[1]), 20) << "of about 58 two-way steps that may go ahead";
-  {
-    std::ofstream py(dir + "/check.py");
-    py << "import sys, h5py, numpy as np\n"
-          "a, b = (h5py.File(p, 'r') for p in sys.argv[1:3])\n"
-          "bad = [k for k in a['series'] if not k.endswith('wall_time') and not "
-          "np.array_equal(a['series'][k][:], b['series'][k][:], equal_nan=True)]\n"
-          "ta = {float(s.attrs['time'][0]): s for s in a['snapshots'].values()}\n"
-          "tb = {float(s.attrs['time'][0]): s for s in b['snapshots'].values()}\n"
-          "common = sorted(set(ta) & set(tb))\n"
-          "for t in common:\n"
-          "    for g in ('dem', 'cfd'):\n"
-          "        for n in ta[t][g]:\n"
-          "            if not np.array_equal(ta[t][g][n][()], tb[t][g][n][()]): bad.append('%s/%s "
-          "at %g' % "
-          "(g, n, t))\n"
-          "print(len(common), len(bad), bad[:5])\n";
-  }
-  const auto c = run(
-      {"/usr/bin/python3", dir + "/check.py", dir + "/run0/results.h5", dir + "/run1/results.h5"},
-      dir);
+  const auto c = pythonCheck(
+      dir,
+      "import sys, h5py, numpy as np\n"
+      "a, b = (h5py.File(p, 'r') for p in sys.argv[1:3])\n"
+      "bad = [k for k in a['series'] if not k.endswith('wall_time') and not "
+      "np.array_equal(a['series'][k][:], b['series'][k][:], equal_nan=True)]\n"
+      "ta = {float(s.attrs['time'][0]): s for s in a['snapshots'].values()}\n"
+      "tb = {float(s.attrs['time'][0]): s for s in b['snapshots'].values()}\n"
+      "common = sorted(set(ta) & set(tb))\n"
+      "for t in common:\n"
+      "    for g in ('dem', 'cfd'):\n"
+      "        for n in ta[t][g]:\n"
+      "            if not np.array_equal(ta[t][g][n][()], tb[t][g][n][()]): bad.append('%s/%s "
+      "at %g' % "
+      "(g, n, t))\n"
+      "print(len(common), len(bad), bad[:5])\n",
+      {dir + "/run0/results.h5", dir + "/run1/results.h5"});
   ASSERT_EQ(c.code, 0) << c.err;
   std::istringstream out(c.out);
   int common = 0, bad = -1;
