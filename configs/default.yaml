@@ -24,7 +24,9 @@ coupling:
   preflow: {max_time: 3.0, min_time: 0.5, window: 0.5, residual_tolerance: 1.0e-4,
             probe_change_tolerance: 2.0e-3}
   one_way: {enabled: true, duration: 0.05}
-  scheme: staggered
+  # Both solvers at once (the DEM takes the forces of the step before): the two-way stage took
+  # 12.3 s wall instead of 17.2 s staggered (docs/flume.md, session 16).
+  scheme: parallel
   forces:
     drag: {law: di_felice}
     interpolation: trilinear

@@ -44,7 +44,8 @@ coupling:
   # relaxation times) instead of at once: with the full load as a step, most of the stones that
   # moved in a step moved in its first second (docs/flume.md, "The sudden start").
   one_way: {enabled: true, duration: 2.2, ramp: 2.0}
-  # Both solvers at once (forces lag one coupling step). The interval is the CFD's Courant step
+  # Both solvers at once (forces lag one coupling step; until session 16 a bug ran it staggered,
+  # docs/flume.md). The interval is the CFD's Courant step
   # (8.3 ms = 0.017 tau_p, tau_p = 0.49 s): the drag is held for at most 1.7 % of the stones'
   # relaxation time; against the CFDEM default 0.005 (2.4 ms) a 1.54 m/s trial gave the same
   # displaced counts within scatter and probe means within 0.5 % (2.5 % at the probe nearest
