@@ -98,6 +98,11 @@ class Group {
   void step(Stage stage, double target, double inlet, bool newStage,
             std::optional<double> nextTarget = std::nullopt);
   bool mayPipeline(double target) const;
+  // Whether the output / checkpoint interval ends at time t (s): one is written after the step.
+  bool outputDue(double t) const { return s_.outputInterval > 0 && t + 1e-12 >= nextOutput_; }
+  bool checkpointDue(double t) const {
+    return s_.checkpointInterval > 0 && t + 1e-12 >= nextCheckpoint_;
+  }
   void checkClock(const PeerLink& p, double reached, double target) const;
   void output(bool force);
   void progress(const char* stage, bool force);
@@ -315,8 +320,7 @@ void Group::checkClock(const PeerLink& p, double reached, double target) const {
 // no stop request.
 bool Group::mayPipeline(double target) const {
   if (s_.scheme != "parallel" || !forces_) return false;
-  if (s_.outputInterval > 0 && target + 1e-12 >= nextOutput_) return false;
-  if (s_.checkpointInterval > 0 && target + 1e-12 >= nextCheckpoint_) return false;
+  if (outputDue(target) || checkpointDue(target)) return false;
   if (killAtStep_ && step_ + 1 == *killAtStep_) return false;
   return !(o_.stop && o_.stop->load());
 }
@@ -436,41 +440,24 @@ void Group::step(Stage stage, double target, double inlet, bool newStage,
       const auto t0 = Clock::now();
       if (!demSent) dem_->send(toDem, step_, t_);
       cfd_->send(toCfd, step_, t_);
-      if (coupled && nextTarget) {
-        // The CFD's forces usually come first: the DEM's next request can then go out at once.
-        bool haveDem = false, haveCfd = false;
-        while (!haveDem || !haveCfd) {
-          if (!haveDem) {
-            if (auto m = dem_->poll(std::chrono::milliseconds(haveCfd ? 50 : 2))) {
-              demReply(std::move(*m));
-              haveDem = true;
-            }
-          } else {
-            dem_->checkAlive();
-          }
-          if (!haveCfd) {
-            if (auto m = cfd_->poll(std::chrono::milliseconds(haveDem ? 50 : 2))) {
-              cfdReply(std::move(*m));
-              haveCfd = true;
-              if (!haveDem && mayPipeline(target)) {
-                Advance next{Stage::TwoWay, *nextTarget,  inlet,        false,
-                             std::nullopt,  std::nullopt, std::nullopt, std::nullopt};
-                next.forces = std::move(*forces_);
-                forces_.reset();
-                dem_->send(std::move(next), step_ + 1, target);
-                demSentFor_ = *nextTarget;
-                ++demSentAhead_;
-              }
-            }
-          } else {
-            cfd_->checkAlive();
-          }
-        }
-      } else {
-        auto r = awaitAll({dem_.get(), cfd_.get()});
-        demReply(std::move(r[0]));
-        cfdReply(std::move(r[1]));
-      }
+      // The CFD's forces usually come first: the DEM's next request can then go out at once.
+      bool cfdDone = false;
+      auto r =
+          awaitAll({dem_.get(), cfd_.get()}, [&](std::size_t i, Message& m, std::size_t pending) {
+            if (i != 1 || pending == 0 || !coupled || !nextTarget) return;
+            cfdReply(std::move(m));
+            cfdDone = true;
+            if (!mayPipeline(target)) return;
+            Advance next{Stage::TwoWay, *nextTarget,  inlet,        false,
+                         std::nullopt,  std::nullopt, std::nullopt, std::nullopt};
+            next.forces = std::move(*forces_);
+            forces_.reset();
+            dem_->send(std::move(next), step_ + 1, target);
+            demSentFor_ = *nextTarget;
+            ++demSentAhead_;
+          });
+      demReply(std::move(r[0]));
+      if (!cfdDone) cfdReply(std::move(r[1]));
       const double dt = since(t0);
       // Concurrent: attribute the wall time by the solvers' own compute shares.
       const double a = lastDem_.computeSeconds, b = lastCfd_.computeSeconds;
@@ -505,8 +492,7 @@ void Group::step(Stage stage, double target, double inlet, bool newStage,
 }
 
 void Group::output(bool force) {
-  if (!force && t_ + 1e-12 < nextOutput_) return;
-  if (s_.outputInterval <= 0 && !force) return;
+  if (!force && !outputDue(t_)) return;
   std::vector<NamedArray> demArrays, cfdArrays;
   if (s_.outputParticles) {
     dem_->send(OutputRequest{outputIndex_}, step_, t_);
@@ -618,7 +604,7 @@ void Group::advanceSchedule() {
 }
 
 void Group::checkpointIfDue() {
-  if (!(s_.checkpointInterval > 0) || t_ + 1e-12 < nextCheckpoint_) return;
+  if (!checkpointDue(t_)) return;
   while (nextCheckpoint_ <= t_ + 1e-12) nextCheckpoint_ += s_.checkpointInterval;
   writeCheckpoint();
 }

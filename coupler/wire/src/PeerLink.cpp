@@ -1,5 +1,6 @@
 #include "armorflow/wire/PeerLink.hpp"
 
+#include <cerrno>
 #include <chrono>
 #include <thread>
 
@@ -148,18 +149,31 @@ Error PeerLink::unexpected(const char* expected, const Message& m) const {
                    ", received " + kindName(m.body));
 }
 
-std::vector<Message> awaitAll(const std::vector<PeerLink*>& peers) {
+std::vector<Message> awaitAll(
+    const std::vector<PeerLink*>& peers,
+    const std::function<void(std::size_t, Message&, std::size_t)>& onArrival) {
   std::vector<std::optional<Message>> got(peers.size());
   std::size_t remaining = peers.size();
+  std::vector<zmq::pollitem_t> items(peers.size());
   while (remaining > 0) {
+    // One wait on every socket still owed a reply: whichever answers first is read at once.
+    for (std::size_t i = 0; i < peers.size(); ++i)
+      items[i] = {got[i] ? nullptr : peers[i]->channel().socket().handle(), 0,
+                  static_cast<short>(got[i] ? 0 : ZMQ_POLLIN), 0};
+    try {
+      zmq::poll(items.data(), items.size(), std::chrono::milliseconds(50));
+    } catch (const zmq::error_t& e) {
+      if (e.num() != EINTR) throw;  // a signal: the peers' poll checks the stop flag
+    }
     for (std::size_t i = 0; i < peers.size(); ++i) {
       if (got[i]) {
         peers[i]->checkAlive();
         continue;
       }
-      if (auto m = peers[i]->poll(std::chrono::milliseconds(remaining == 1 ? 50 : 5))) {
+      if (auto m = peers[i]->poll(std::chrono::milliseconds(0))) {
         got[i] = std::move(m);
         --remaining;
+        if (onArrival) onArrival(i, *got[i], remaining);
       }
     }
   }

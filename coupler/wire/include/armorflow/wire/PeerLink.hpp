@@ -80,7 +80,11 @@ class PeerLink {
 };
 
 // Waits until every listed peer has delivered one reply (in any order); returns them in the
-// order of `peers`. The caller checks each reply's kind.
-std::vector<Message> awaitAll(const std::vector<PeerLink*>& peers);
+// order of `peers`. The caller checks each reply's kind. `onArrival(i, reply, pending)` runs as
+// each reply comes in (`pending`: replies still outstanding); a reply it moves from is returned
+// moved-from.
+std::vector<Message> awaitAll(
+    const std::vector<PeerLink*>& peers,
+    const std::function<void(std::size_t, Message&, std::size_t)>& onArrival = {});
 
 }  // namespace armorflow::wire
