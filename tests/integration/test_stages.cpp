@@ -295,3 +295,51 @@ TEST(CoupledRun, ParallelSchemeSendsTheDemsNextRequestAheadWithTheSameResults) {
   EXPECT_GE(common, 3) << c.out;  // the run's start and each flow step's end
   EXPECT_EQ(bad, 0) << c.out;
 }
+
+// coupling.preflow.steps_per_request = 5: each pre-flow request spans five of the CFD's stable
+// steps (the CFD sub-steps, one exchange per request), so the pre-flow makes a fifth of the
+// requests (series rows) and develops the same flow. The held bed's drag is refreshed per
+// request, so the first request of a pre-flow that starts from rest has none (3-4 % faster
+// probes after it); the difference then decays (2-5e-4 at 0.17-0.75 s). Checked at the end of
+// pre-flows of a fixed 0.75 s, against the monitor's tolerance of 1e-3 for "developed".
+TEST(CoupledRun, PreflowRequestsSpanSeveralCfdStepsAndDevelopTheSameFlow) {
+  const std::string dir = tempDir("preflow-batch");
+  for (const char* k : {"1", "5"}) {
+    const auto r = run({bin("armorflow"), "run", src("tests/integration/configs/tiny.yaml"),
+                        "--out", dir + "/run" + k, "--set", "coupling.preflow.max_time=0.75",
+                        "--set", "coupling.preflow.min_time=0.75", "--set",
+                        std::string("coupling.preflow.steps_per_request=") + k},
+                       dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+  }
+  // The CFD names its sub-step counts only outside the pre-flow (where they mean a slow CFD).
+  EXPECT_EQ(readFile(dir + "/run5/logs/cfd_service.log").find("5 sub-steps per coupling step"),
+            std::string::npos);
+  const auto c = pythonCheck(
+      dir,
+      "import sys, h5py, numpy as np\n"
+      "a, b = (h5py.File(p, 'r') for p in sys.argv[1:3])\n"
+      "def pre(f):\n"
+      "    st = f['series/stage'][:]; t = f['series/time'][:]; p = f['probes/velocity'][:]\n"
+      "    m = st == 1; ends = np.where(m & ~np.append(m[1:], False))[0]\n"
+      "    return int(m.sum()), float(np.median(np.diff(t[m]))), t[ends], "
+      "np.linalg.norm(p[ends], axis=2)\n"
+      "na, da, ta, sa = pre(a); nb, db, tb, sb = pre(b)\n"
+      "print(na, nb, db / da, len(ta), float(np.abs(tb - ta).max()), "
+      "float(np.abs(sb - sa).max() / sa.min()))\n",
+      {dir + "/run1/results.h5", dir + "/run5/results.h5"});
+  ASSERT_EQ(c.code, 0) << c.err;
+  std::istringstream out(c.out);
+  int na = 0, nb = 0, ends = 0;
+  double ratio = 0, dt = 1, rel = 1;
+  out >> na >> nb >> ratio >> ends >> dt >> rel;
+  ASSERT_FALSE(out.fail()) << c.out;
+  EXPECT_GT(na, 50) << c.out;
+  // Each of the two pre-flows rounds its last request up: at most one more each.
+  EXPECT_GE(nb, na / 5) << c.out;
+  EXPECT_LE(nb, na / 5 + 2) << c.out;
+  EXPECT_NEAR(ratio, 5.0, 5e-9) << "pre-flow rows are five stable steps apart";
+  EXPECT_EQ(ends, 2) << c.out;
+  EXPECT_LT(dt, 1e-12) << "both pre-flows end at their fixed length";
+  EXPECT_LT(rel, 1e-3) << "probe speeds at each pre-flow's end, relative: " << c.out;
+}

@@ -137,7 +137,7 @@ ProbeData CfdService::probes() const {
 }
 
 // Advances the flow to `target`, in sub-steps no longer than the solver's stable step.
-void CfdService::step(double target, AdvanceReply& r) {
+void CfdService::step(double target, AdvanceReply& r, bool reportSubSteps) {
   const double span = target - solver_->time();
   if (span < -1e-12)
     throw peerError(fmt() << "Advance to t = " << target << " s is before the CFD's time "
@@ -145,7 +145,7 @@ void CfdService::step(double target, AdvanceReply& r) {
   if (span <= 0) return;
   const double stable = solver_->stableTimeStep();
   const long n = std::max(1L, static_cast<long>(std::ceil(span / stable - 1e-9)));
-  if (n > mostSubSteps_) {  // what slows the CFD, said once per new largest count
+  if (reportSubSteps && n > mostSubSteps_) {  // what slows the CFD, said once per new largest count
     mostSubSteps_ = n;
     const auto lim = solver_->stableTimeStepLimit();
     fmt m;
@@ -191,7 +191,7 @@ AdvanceReply CfdService::advance(const Advance& a, const Header&) {
       else
         solver_->setParticleMomentumSource(
             std::vector<Vec3>(setup_.grid.cellCount(), Vec3::Zero()));
-      step(a.targetTime, r);
+      step(a.targetTime, r, false);
       break;
     case Stage::OneWay:  // held: the developed flow is frozen and imposed on the DEM
       held_.reset();

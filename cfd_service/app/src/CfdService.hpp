@@ -27,7 +27,9 @@ class CfdService : public wire::SolverHandler {
  private:
   fluid::FlowField flowField() const;
   wire::ForceData couple(const wire::ParticleData& p, double dt);
-  void step(double target, wire::AdvanceReply& r);
+  // reportSubSteps: log each new largest sub-step count (not in the pre-flow, whose requests may
+  // span several stable steps by design: coupling.preflow.steps_per_request).
+  void step(double target, wire::AdvanceReply& r, bool reportSubSteps = true);
   wire::ProbeData probes() const;
 
   wire::RunSetup setup_;

@@ -564,10 +564,12 @@ void Group::advanceSchedule() {
                         << fstep.velocity << " m/s for " << fstep.duration << " s");
       if (!(s_.preflow.enabled && s_.preflow.maxTime > 0)) return enterPhase(Phase::OneWay);
       if (!monitor_) monitor_.emplace(s_.preflow, cur_.phaseStart);
-      // The DEM is held, so the pre-flow may use the CFD's own (larger) stable step.
+      // The DEM is held, so the pre-flow may use the CFD's own (larger) stable step, and one
+      // request may span several of them (the CFD sub-steps; one exchange per request).
       double dt = std::max(ts_.interval, std::min(lastCfd_.stableTimeStep > 0 ? lastCfd_.stableTimeStep
                                                                            : cfdSetup_.stableTimeStep,
                                                  cfdSetup_.stableTimeStep));
+      dt *= static_cast<double>(s_.preflow.stepsPerRequest);
       dt = std::min(dt, cur_.phaseStart + s_.preflow.maxTime - t_);
       bool developed = dt <= 1e-12;
       if (!developed) {

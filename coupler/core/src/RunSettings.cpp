@@ -81,6 +81,9 @@ config::Schema runSchema(const std::string& cfdSolver) {
   s.number("coupling.preflow.probe_change_tolerance", 1e-3, 0.0, 1.0, "1",
            "... and every probe speed changed by less than this (relative) over 'window'");
   s.number("coupling.preflow.window", 0.5, 0.0, 1e4, "s", "window for the probe-change test");
+  s.integer("coupling.preflow.steps_per_request", 1, 1, 10000,
+            "CFD steps (of its own stable step) per pre-flow request: the monitor samples the "
+            "residual and the probes after each request");
   s.boolean("coupling.one_way.enabled", true,
             "impose the developed flow on the DEM (frozen flow) before two-way coupling");
   s.number("coupling.one_way.duration", 0.1, 0.0, 1e5, "s", "length of the one-way stage");
@@ -191,6 +194,7 @@ RunSettings readValidated(const config::Document& doc, const config::Schema& sch
   r.preflow.residualTolerance = c.number("coupling.preflow.residual_tolerance");
   r.preflow.probeChangeTolerance = c.number("coupling.preflow.probe_change_tolerance");
   r.preflow.window = c.number("coupling.preflow.window");
+  r.preflow.stepsPerRequest = c.integer("coupling.preflow.steps_per_request");
   if (r.preflow.minTime > r.preflow.maxTime)
     throw configError(c.where("coupling.preflow.min_time") +
                       ": key 'coupling.preflow.min_time' = " + std::to_string(r.preflow.minTime) +

@@ -32,6 +32,7 @@ struct PreflowSettings {
   double residualTolerance = 1e-4;
   double probeChangeTolerance = 1e-3;  // relative change of probe speeds over `window`
   double window = 0.5;          // s
+  long stepsPerRequest = 1;     // CFD stable steps per pre-flow request (one exchange each)
 };
 
 struct RunSettings {
