@@ -22,7 +22,8 @@ flow:
 
 coupling:
   preflow: {max_time: 3.0, min_time: 0.5, window: 0.5, residual_tolerance: 1.0e-4,
-            probe_change_tolerance: 2.0e-3}
+            probe_change_tolerance: 2.0e-3,
+            steps_per_request: 10}   # ten CFD steps per exchange (docs/coupler.md)
   one_way: {enabled: true, duration: 0.05}
   # Both solvers at once (the DEM takes the forces of the step before): the two-way stage took
   # 12.3 s wall instead of 17.2 s staggered (docs/flume.md, session 16).

@@ -39,7 +39,8 @@ flow:
 
 coupling:
   preflow: {max_time: 10.0, min_time: 2.0, window: 1.0, residual_tolerance: 1.0e-4,
-            probe_change_tolerance: 5.0e-3}
+            probe_change_tolerance: 5.0e-3,
+            steps_per_request: 10}   # ten CFD steps per exchange (docs/coupler.md)
   # The developed flow's loads reach the stones over a 2 s half-cosine ramp (about 4 particle
   # relaxation times) instead of at once: with the full load as a step, most of the stones that
   # moved in a step moved in its first second (docs/flume.md, "The sudden start").
