@@ -14,6 +14,7 @@
 #include "TempDir.hpp"
 #include "armorflow/common/Config.hpp"
 #include "armorflow/common/Error.hpp"
+#include "armorflow/common/Hash.hpp"
 #include "armorflow/dem/ClumpTemplates.hpp"
 #include "armorflow/dem/ContactModelRegistry.hpp"
 #include "armorflow/dem/DemConfig.hpp"
@@ -614,6 +615,44 @@ TEST(RevetmentBuild, CacheGivesTheSettledStateBitForBit) {
 
 // Config: keys declared without prefix, read as "revetment.<key>" of the DEM section; the
 // "revetment" scenario of the core is available and builds through the hook.
+// The build cache is keyed by the executable's contents: a copy of the same binary elsewhere
+// (a campaign's copied binary folder) finds the layer its original settled; a binary that differs
+// in one byte, another DEM section or another gravity does not; an unreadable executable means no
+// cache at all.
+TEST(RevetmentConfigTest, CacheFileIsKeyedByTheExecutablesContentsNotItsPath) {
+  namespace fs = std::filesystem;
+  const fs::path dir = armorflow::testing::freshTempDir("revkey");
+  const fs::path a = dir / "a" / "dem_service", b = dir / "b" / "dem_service";
+  fs::create_directories(a.parent_path());
+  fs::create_directories(b.parent_path());
+  std::string bytes(100000, '\0');
+  for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<char>(i * 7919 % 251);
+  std::ofstream(a, std::ios::binary) << bytes;
+  std::ofstream(b, std::ios::binary) << bytes;
+  fs::last_write_time(b, fs::last_write_time(a) + std::chrono::hours(1));
+  const char* before = std::getenv("ARMORFLOW_CACHE_DIR");
+  const std::string saved = before ? before : "";
+  ::setenv("ARMORFLOW_CACHE_DIR", (dir / "cache").c_str(), 1);
+  const Vec3 g{0, 0, -9.81};
+  const std::string yaml = "revetment:\n  slope: 1\n";
+  const std::string fa = revetmentCacheFile(yaml, g, a.string());
+  EXPECT_EQ(fa.rfind((dir / "cache" / "revetment-").string(), 0), 0u) << fa;
+  EXPECT_EQ(revetmentCacheFile(yaml, g, b.string()), fa) << "a copy, another path and time stamp";
+  EXPECT_NE(revetmentCacheFile("revetment:\n  slope: 3\n", g, a.string()), fa);
+  EXPECT_NE(revetmentCacheFile(yaml, Vec3{0, 0, -9.80}, a.string()), fa);
+  const std::string original = bytes;
+  bytes[50000] ^= 1;
+  std::ofstream(b, std::ios::binary) << bytes;
+  EXPECT_NE(revetmentCacheFile(yaml, g, b.string()), fa) << "one byte changed";
+  EXPECT_EQ(revetmentCacheFile(yaml, g, (dir / "missing").string()), "");
+  EXPECT_EQ(fileFingerprint((dir / "missing").string()), std::nullopt);
+  EXPECT_EQ(fileFingerprint(a.string()), fnv1a64(original));
+  if (before)
+    ::setenv("ARMORFLOW_CACHE_DIR", saved.c_str(), 1);
+  else
+    ::unsetenv("ARMORFLOW_CACHE_DIR");
+}
+
 TEST(RevetmentConfigTest, DeclaresReadsAndRefuses) {
   config::Schema rev;
   declareRevetmentConfig(rev);

@@ -1,7 +1,7 @@
 #include "armorflow/dem/RevetmentConfig.hpp"
 
 #include <cstdlib>
-#include <filesystem>
+#include <fstream>
 #include <sstream>
 
 #include "armorflow/common/Error.hpp"
@@ -145,7 +145,17 @@ RevetmentSettings readRevetmentSettings(const config::Config& c) {
   return s;
 }
 
-std::string revetmentCacheFile(const std::string& sectionYaml, const Vec3& gravity) {
+std::optional<std::uint64_t> fileFingerprint(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  if (in.bad()) return std::nullopt;
+  return fnv1a64(bytes.str());
+}
+
+std::string revetmentCacheFile(const std::string& sectionYaml, const Vec3& gravity,
+                               const std::string& executable) {
   std::string dir;
   if (const char* e = std::getenv("ARMORFLOW_CACHE_DIR"); e && *e)
     dir = e;
@@ -155,16 +165,14 @@ std::string revetmentCacheFile(const std::string& sectionYaml, const Vec3& gravi
     dir = std::string(h) + "/.cache/armorflow";
   else
     return "";
+  // The binary by its contents (2 MB: a few ms), not its path or time stamp: a copied binary
+  // folder reuses the layers its original settled.
+  const auto exe = fileFingerprint(executable);
+  if (!exe) return "";  // no way to tell this binary from another: no cache
   std::ostringstream key;
   key.precision(17);
-  key << sectionYaml << "\ngravity " << gravity.x() << ' ' << gravity.y() << ' ' << gravity.z();
-  std::error_code ec;
-  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (ec) return "";  // no way to tell this binary from another: no cache
-  const auto size = std::filesystem::file_size(exe, ec);
-  const auto mtime = std::filesystem::last_write_time(exe, ec);
-  if (ec) return "";
-  key << "\nexe " << exe.string() << ' ' << size << ' ' << mtime.time_since_epoch().count();
+  key << sectionYaml << "\ngravity " << gravity.x() << ' ' << gravity.y() << ' ' << gravity.z()
+      << "\nexe " << std::hex << *exe;
   std::ostringstream name;
   name << dir << "/revetment-" << std::hex << fnv1a64(key.str()) << ".state";
   return name.str();
