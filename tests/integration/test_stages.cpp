@@ -198,14 +198,18 @@ TEST(CoupledRun, OneWayLoadRampRaisesTheFluidLoadsOnTheDemAlongAHalfCosine) {
 // critical path of the solvers' own compute. A request to one solver costs its wall minus its
 // compute; both at once (the held stages, the parallel scheme) cost the wall minus the slower
 // one's compute. So each step's exchange plus the compute on its critical path fits in the wall
-// between two series rows, and the summary's figures are the sums of the series.
+// between two series rows, and the summary's figures are the sums of the series. An output
+// after every step keeps each request in its own step: a request sent ahead (mayPipeline) starts
+// computing before its step, and that head start is not in the step's wall (the coupler takes it
+// off the critical path, docs/coupler.md).
 TEST(CoupledRun, ExchangeIsTheWallBeyondTheSolversComputeOnTheCriticalPath) {
   for (const std::string scheme : {"staggered", "parallel"}) {
     SCOPED_TRACE(scheme);
     const std::string dir = tempDir("timing-" + scheme);
-    const auto r = run({bin("armorflow"), "run", src("tests/integration/configs/tiny.yaml"),
-                        "--out", dir + "/run", "--set", "coupling.scheme=" + scheme},
-                       dir);
+    const auto r =
+        run({bin("armorflow"), "run", src("tests/integration/configs/tiny.yaml"), "--out",
+             dir + "/run", "--set", "coupling.scheme=" + scheme, "--set", "output.interval=1e-5"},
+            dir);
     ASSERT_EQ(r.code, 0) << r.err;
     const auto c = pythonCheck(
         dir,
@@ -245,32 +249,41 @@ TEST(CoupledRun, ExchangeIsTheWallBeyondTheSolversComputeOnTheCriticalPath) {
   }
 }
 
-// The parallel scheme sends the DEM's next two-way request as soon as the CFD's forces are in,
-// before the DEM's reply (Conductor: mayPipeline), when no output or checkpoint comes between
-// the two steps. The data flow is the same, so the results must be the same bit for bit as
-// those of a run whose output after every step keeps every request in its own step. Stiff
-// contacts (kn = 1e8 N/m) make the DEM's steps here about 15x the CFD's, so the CFD's reply
-// comes first and requests do go out ahead.
-TEST(CoupledRun, ParallelSchemeSendsTheDemsNextRequestAheadWithTheSameResults) {
-  const std::string dir = tempDir("ahead");
-  std::string ahead[2];
+// The parallel scheme sends the next two-way request of the solver that replied first as soon
+// as its data are in, before the other solver's reply (Conductor: mayPipeline), when no output or
+// checkpoint comes between the two steps. The data flow is the same, so the results must be the
+// same bit for bit as those of a run whose output after every step keeps every request in its
+// own step. Runs the tiny case both ways with `sets` and returns the requests sent ahead per
+// solver in the pipelined run, as "DEM CFD".
+namespace {
+std::string pipelinedRunEqualsUnpipelined(const std::string& dir,
+                                          const std::vector<std::string>& sets) {
+  std::string ahead[2][2];
   const char* intervals[2] = {"1e-5", "10"};
   for (int i = 0; i < 2; ++i) {
-    const auto r =
-        run({bin("armorflow"), "run", src("tests/integration/configs/tiny.yaml"), "--out",
-             dir + "/run" + std::to_string(i), "--set", "coupling.scheme=parallel", "--set",
-             std::string("output.interval=") + intervals[i], "--set", "dem.contact.stone.kn=1e8",
-             "--set", "dem.contact.stone.ks=1e8", "--set", "dem.contact.wall.kn=1e8", "--set",
-             "dem.contact.wall.ks=1e8"},
-            dir);
-    ASSERT_EQ(r.code, 0) << r.err;
+    std::vector<std::string> args{bin("armorflow"),
+                                  "run",
+                                  src("tests/integration/configs/tiny.yaml"),
+                                  "--out",
+                                  dir + "/run" + std::to_string(i),
+                                  "--set",
+                                  "coupling.scheme=parallel",
+                                  "--set",
+                                  std::string("output.interval=") + intervals[i]};
+    for (const auto& kv : sets) args.insert(args.end(), {"--set", kv});
+    const auto r = run(args, dir);
+    EXPECT_EQ(r.code, 0) << r.err;
     const std::string st = readFile(dir + "/run" + std::to_string(i) + "/status.txt");
-    const auto p = st.find("dem_requests_sent_ahead: ");
-    ASSERT_NE(p, std::string::npos) << st;
-    ahead[i] = st.substr(p + 25, st.find('\n', p) - p - 25);
+    for (int k = 0; k < 2; ++k) {
+      const std::string key = std::string(k == 0 ? "dem" : "cfd") + "_requests_sent_ahead: ";
+      const auto p = st.find(key);
+      EXPECT_NE(p, std::string::npos) << st;
+      if (p != std::string::npos)
+        ahead[i][k] = st.substr(p + key.size(), st.find('\n', p) - p - key.size());
+    }
   }
-  EXPECT_EQ(ahead[0], "0") << "an output after every step leaves nothing to send ahead";
-  EXPECT_GT(std::stoi(ahead[1]), 20) << "of about 58 two-way steps that may go ahead";
+  EXPECT_EQ(ahead[0][0], "0") << "an output after every step leaves nothing to send ahead";
+  EXPECT_EQ(ahead[0][1], "0") << "an output after every step leaves nothing to send ahead";
   const auto c = pythonCheck(
       dir,
       "import sys, h5py, numpy as np\n"
@@ -288,12 +301,34 @@ TEST(CoupledRun, ParallelSchemeSendsTheDemsNextRequestAheadWithTheSameResults) {
       "(g, n, t))\n"
       "print(len(common), len(bad), bad[:5])\n",
       {dir + "/run0/results.h5", dir + "/run1/results.h5"});
-  ASSERT_EQ(c.code, 0) << c.err;
+  EXPECT_EQ(c.code, 0) << c.err;
   std::istringstream out(c.out);
   int common = 0, bad = -1;
   out >> common >> bad;
   EXPECT_GE(common, 3) << c.out;  // the run's start and each flow step's end
   EXPECT_EQ(bad, 0) << c.out;
+  return ahead[1][0] + " " + ahead[1][1];
+}
+}  // namespace
+
+// Stiff contacts (kn = 1e8 N/m) make the DEM's steps here about 15x the CFD's, so the CFD's reply
+// comes first and the DEM's requests go ahead.
+TEST(CoupledRun, ParallelSchemeSendsTheDemsNextRequestAheadWithTheSameResults) {
+  std::istringstream ahead(pipelinedRunEqualsUnpipelined(
+      tempDir("ahead"), {"dem.contact.stone.kn=1e8", "dem.contact.stone.ks=1e8",
+                         "dem.contact.wall.kn=1e8", "dem.contact.wall.ks=1e8"}));
+  int dem = -1, cfd = -1;
+  ahead >> dem >> cfd;
+  EXPECT_GT(dem, 20) << "of about 58 two-way steps that may go ahead";
+}
+
+// The tiny case's own soft contacts (kn = 1e5 N/m) make the DEM's steps a fraction of the
+// CFD's, so the DEM's reply comes first and the CFD's requests go ahead with the DEM's state.
+TEST(CoupledRun, ParallelSchemeSendsTheCfdsNextRequestAheadWithTheSameResults) {
+  std::istringstream ahead(pipelinedRunEqualsUnpipelined(tempDir("cfd-ahead"), {}));
+  int dem = -1, cfd = -1;
+  ahead >> dem >> cfd;
+  EXPECT_GT(cfd, 20) << "of about 58 two-way steps that may go ahead";
 }
 
 // coupling.preflow.steps_per_request = 5: each pre-flow request spans five of the CFD's stable

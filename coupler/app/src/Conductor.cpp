@@ -36,6 +36,7 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
 std::string resolveProgram(const std::string& prog, const std::string& exeDir) {
   if (prog.find('/') != std::string::npos) return prog;
@@ -94,7 +95,8 @@ class Group {
   std::string lastCheckpointText() const;
   // One coupling step of `stage` to `target`: requests to the CFD and DEM per the scheme.
   // `nextTarget`: the end of the next coupling step when it is a two-way step of the same stage
-  // (the parallel scheme may then send the DEM's next request early, see step()).
+  // (the parallel scheme may then send the next request of the solver that replied first early,
+  // see step()).
   void step(Stage stage, double target, double inlet, bool newStage,
             std::optional<double> nextTarget = std::nullopt);
   bool mayPipeline(double target) const;
@@ -134,9 +136,12 @@ class Group {
   // compute (a request to one solver: its wall minus its compute; both at once: the wall minus
   // the slower one's compute). Per step in stepExchange_ (the series), summed in exchange_.
   double exchange_ = 0, stepExchange_ = 0;
-  // The parallel scheme's pipelined DEM request: the end time of the step it was sent for.
-  std::optional<double> demSentFor_;
-  std::uint64_t demSentAhead_ = 0;  // how many (status.txt)
+  // The parallel scheme's pipelined requests: the end time of the step each was sent for, and
+  // the particle count of the DEM state the CFD's carried (its forces must match it).
+  std::optional<double> demSentFor_, cfdSentFor_;
+  std::size_t cfdSentParticles_ = 0;
+  std::uint64_t demSentAhead_ = 0, cfdSentAhead_ = 0;  // how many (status.txt)
+  Clock::time_point replyAt_[2];  // when the DEM's [0] and the CFD's [1] last parallel reply came
   double plannedEnd_ = 0;
   Stage stage_ = Stage::Unspecified;
   double inlet_ = 0;
@@ -312,14 +317,14 @@ void Group::checkClock(const PeerLink& p, double reached, double target) const {
                           << " s (both solvers must end each step at the same time)");
 }
 
-// The parallel scheme can send the DEM's request of the next two-way step as soon as the CFD's
-// forces of this one are in, before the DEM's reply to this one: the DEM then finds it waiting and
-// goes on without a round trip through the coupler, and the data flow is unchanged (the DEM's step
-// n+1 takes the CFD's forces of step n, the CFD's step n+1 the DEM's state of step n). Only when
-// nothing else must reach the DEM between the two steps: no output, no checkpoint, no test kill,
-// no stop request.
+// The parallel scheme can send the next two-way request of the solver that replied first as soon
+// as its data are in, before the other's reply: the DEM's step n+1 takes the CFD's forces of step
+// n, the CFD's step n+1 the DEM's state of step n. The solver then finds its request waiting and
+// goes on without a round trip through the coupler, and the data flow is unchanged. Only when
+// nothing else must reach the services between the two steps: no output, no checkpoint, no test
+// kill, no stop request.
 bool Group::mayPipeline(double target) const {
-  if (s_.scheme != "parallel" || !forces_) return false;
+  if (s_.scheme != "parallel") return false;
   if (outputDue(target) || checkpointDue(target)) return false;
   if (killAtStep_ && step_ + 1 == *killAtStep_) return false;
   return !(o_.stop && o_.stop->load());
@@ -339,9 +344,24 @@ void Group::step(Stage stage, double target, double inlet, bool newStage,
   if (stage == Stage::OneWay && s_.oneWayRamp > 0)
     toDem.loadFactor = coupling::halfCosineRamp(target - cur_.phaseStart, s_.oneWayRamp);
   const bool coupled = stage == Stage::TwoWay;
+  // This step's requests may have gone out during the last step (mayPipeline).
+  const auto sentAhead = [&](std::optional<double>& sentFor, const char* who) {
+    const bool sent =
+        sentFor && std::fabs(*sentFor - target) <= 1e-12 * std::max(1.0, std::fabs(target));
+    if (sentFor && !sent)
+      throw Error(ExitCode::Internal, fmt() << "the " << who
+                                            << "'s request sent ahead was for t = " << *sentFor
+                                            << " s, the step ends at t = " << target << " s");
+    sentFor.reset();
+    return sent;
+  };
+  const bool demSent = sentAhead(demSentFor_, "DEM");
+  const bool cfdSent = sentAhead(cfdSentFor_, "CFD");
   // The DEM's state goes to the CFD by move (no copy of the arrays); the DEM's reply refreshes it.
-  const std::size_t demParticles = demState_ ? demState_->size() : 0;
-  if (coupled || (stage == Stage::PreFlow && newStage)) {
+  const std::size_t demParticles = cfdSent ? cfdSentParticles_ : demState_ ? demState_->size() : 0;
+  if (cfdSent) {
+    // The CFD's request left with the DEM's state during the last step.
+  } else if (coupled || (stage == Stage::PreFlow && newStage)) {
     if (!demState_) throw Error(ExitCode::Internal, "no DEM state to send to the CFD");
     toCfd.particles = std::move(*demState_);
     demState_.reset();
@@ -383,15 +403,10 @@ void Group::step(Stage stage, double target, double inlet, bool newStage,
   // The parallel scheme's first two-way step of a stage is staggered: there are no forces of a
   // previous step yet (enterPhase clears them at a two-way stage's start).
   const bool parallelScheme = s_.scheme == "parallel";
-  // This step's DEM request may have gone out during the last step (mayPipeline).
-  const bool demSent =
-      demSentFor_ && std::fabs(*demSentFor_ - target) <= 1e-12 * std::max(1.0, std::fabs(target));
-  if (demSentFor_ && !demSent)
-    throw Error(ExitCode::Internal,
-                fmt() << "the DEM's request sent ahead was for t = " << *demSentFor_
-                      << " s, the step ends at t = " << target << " s");
-  demSentFor_.reset();
   const bool parallel = parallelScheme && !(coupled && !forces_ && !demSent);
+  if (cfdSent && !parallel)
+    throw Error(ExitCode::Internal,
+                "the CFD's request went ahead into a step that is not parallel");
   if (coupled && !parallel) {
     // Staggered: the CFD advances with the DEM's latest porosity and returns the forces on the
     // particles; then the DEM advances under those forces.
@@ -439,31 +454,50 @@ void Group::step(Stage stage, double target, double inlet, bool newStage,
       // so the DEM starts computing without waiting for the encoding of the other.
       const auto t0 = Clock::now();
       if (!demSent) dem_->send(toDem, step_, t_);
-      cfd_->send(toCfd, step_, t_);
-      // The CFD's forces usually come first: the DEM's next request can then go out at once.
-      bool cfdDone = false;
+      if (!cfdSent) cfd_->send(toCfd, step_, t_);
+      // Whichever solver replies first gets its next request at once: the DEM with the CFD's
+      // forces of this step, or the CFD with the DEM's state of this step.
+      bool demDone = false, cfdDone = false;
+      // A request that went ahead started computing when the solver's previous reply left, that
+      // is about when it arrived here: that head start is no part of this step's critical path.
+      const double headDem = demSent ? seconds(t0 - replyAt_[0]) : 0.0;
+      const double headCfd = cfdSent ? seconds(t0 - replyAt_[1]) : 0.0;
       auto r =
           awaitAll({dem_.get(), cfd_.get()}, [&](std::size_t i, Message& m, std::size_t pending) {
-            if (i != 1 || pending == 0 || !coupled || !nextTarget) return;
-            cfdReply(std::move(m));
-            cfdDone = true;
-            if (!mayPipeline(target)) return;
+            replyAt_[i] = Clock::now();
+            if (pending == 0 || !coupled || !nextTarget) return;
             Advance next{Stage::TwoWay, *nextTarget,  inlet,        false,
                          std::nullopt,  std::nullopt, std::nullopt, std::nullopt};
-            next.forces = std::move(*forces_);
-            forces_.reset();
-            dem_->send(std::move(next), step_ + 1, target);
-            demSentFor_ = *nextTarget;
-            ++demSentAhead_;
+            if (i == 1) {
+              cfdReply(std::move(m));
+              cfdDone = true;
+              if (!forces_ || !mayPipeline(target)) return;
+              next.forces = std::move(*forces_);
+              forces_.reset();
+              dem_->send(std::move(next), step_ + 1, target);
+              demSentFor_ = *nextTarget;
+              ++demSentAhead_;
+            } else {
+              demReply(std::move(m));
+              demDone = true;
+              if (!demState_ || !mayPipeline(target)) return;
+              cfdSentParticles_ = demState_->size();
+              next.particles = std::move(*demState_);
+              demState_.reset();
+              cfd_->send(std::move(next), step_ + 1, target);
+              cfdSentFor_ = *nextTarget;
+              ++cfdSentAhead_;
+            }
           });
-      demReply(std::move(r[0]));
+      if (!demDone) demReply(std::move(r[0]));
       if (!cfdDone) cfdReply(std::move(r[1]));
       const double dt = since(t0);
       // Concurrent: attribute the wall time by the solvers' own compute shares.
       const double a = lastDem_.computeSeconds, b = lastCfd_.computeSeconds;
       demSeconds_ += a + b > 0 ? dt * a / (a + b) : dt / 2;
       cfdSeconds_ += a + b > 0 ? dt * b / (a + b) : dt / 2;
-      stepExchange_ = std::max(0.0, dt - std::max(a, b));
+      stepExchange_ =
+          std::max(0.0, dt - std::max(std::max(0.0, a - headDem), std::max(0.0, b - headCfd)));
     }
   }
   exchange_ += stepExchange_;
@@ -842,6 +876,7 @@ RunSummary Group::run() {
      << "\ncfd_compute_seconds: " << cfdCompute_ << "\ncoupler_codec_seconds: " << exch
      << "\nexchange_seconds: " << sum.exchangeSeconds << "\ncoupling_steps: " << step_
      << "\ndem_requests_sent_ahead: " << demSentAhead_
+     << "\ncfd_requests_sent_ahead: " << cfdSentAhead_
      << "\nsimulated_seconds: " << sum.simulatedTime;
   if (out_) {
     const auto pos = out_->position();
