@@ -331,12 +331,32 @@ TEST(CoupledRun, ParallelSchemeSendsTheCfdsNextRequestAheadWithTheSameResults) {
   EXPECT_GT(cfd, 20) << "of about 58 two-way steps that may go ahead";
 }
 
+// The default scenario's second pre-flow raises the inlet from 1.0 to 1.7 m/s at once. With ten
+// stable steps per request the CFD once sub-stepped the whole request with the step it had at the
+// request's start, the jet over the slope outran it, and the flow diverged within 0.13 s (a face
+// velocity of -18 m/s at the bed). The CFD now takes its stable step anew before each sub-step.
+TEST(CoupledRun, PreflowRequestsOfTenStableStepsStayStableWhenTheInletRisesAtOnce) {
+  const std::string dir = tempDir("preflow-jump");
+  const auto r =
+      run({bin("armorflow"), "run", src("configs/default.yaml"), "--out", dir + "/run", "--set",
+           "coupling.preflow.max_time=1.0", "--set", "coupling.preflow.min_time=0", "--set",
+           "coupling.preflow.steps_per_request=10", "--set",
+           "flow.steps=[{velocity: 1.0, duration: 0.05}, {velocity: 1.7, duration: "
+           "0.05}]",
+           "--set", "flow.settle_duration=0.02"},
+          dir);
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("run complete"), std::string::npos) << r.out;
+  EXPECT_EQ(h5py(dir + "/run/results.h5", "int(np.sum(f['series/stage'][:] == 3))"), "46")
+      << "both two-way stages ran (23 coupling steps of 2.2 ms each)";
+}
+
 // coupling.preflow.steps_per_request = 5: each pre-flow request spans five of the CFD's stable
 // steps (the CFD sub-steps, one exchange per request), so the pre-flow makes a fifth of the
-// requests (series rows) and develops the same flow. The held bed's drag is refreshed per
-// request, so the first request of a pre-flow that starts from rest has none (3-4 % faster
-// probes after it); the difference then decays (2-5e-4 at 0.17-0.75 s). Checked at the end of
-// pre-flows of a fixed 0.75 s, against the monitor's tolerance of 1e-3 for "developed".
+// requests (series rows). The CFD takes each sub-step as the coupler takes a pre-flow step (its
+// stable step now, at most the stable step of the fastest flow step) and puts the held bed's drag
+// on the flow of each sub-step, so the flow is the one of a request per stable step to round-off:
+// compared at the end of pre-flows of a fixed 0.75 s (measured 4e-16).
 TEST(CoupledRun, PreflowRequestsSpanSeveralCfdStepsAndDevelopTheSameFlow) {
   const std::string dir = tempDir("preflow-batch");
   for (const char* k : {"1", "5"}) {
@@ -376,5 +396,5 @@ TEST(CoupledRun, PreflowRequestsSpanSeveralCfdStepsAndDevelopTheSameFlow) {
   EXPECT_NEAR(ratio, 5.0, 5e-9) << "pre-flow rows are five stable steps apart";
   EXPECT_EQ(ends, 2) << c.out;
   EXPECT_LT(dt, 1e-12) << "both pre-flows end at their fixed length";
-  EXPECT_LT(rel, 1e-3) << "probe speeds at each pre-flow's end, relative: " << c.out;
+  EXPECT_LT(rel, 1e-12) << "probe speeds at each pre-flow's end, relative: " << c.out;
 }

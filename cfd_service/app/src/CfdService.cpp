@@ -61,6 +61,7 @@ SetupReply CfdService::setup(const RunSetup& s) {
   SetupReply r;
   solver_->setInletVelocity(s.maxInletVelocity);  // the stable step at the fastest flow step
   r.stableTimeStep = solver_->stableTimeStep();
+  fastestFlowStep_ = r.stableTimeStep;
   solver_->setInletVelocity(0.0);
   r.cellCount = s.grid.cellCount();
   for (const auto& p : solver_->sampleProbes()) {
@@ -136,14 +137,24 @@ ProbeData CfdService::probes() const {
   return p;
 }
 
-// Advances the flow to `target`, in sub-steps no longer than the solver's stable step.
-void CfdService::step(double target, AdvanceReply& r, bool reportSubSteps) {
+// Advances the flow to `target` in sub-steps no longer than the solver's stable step, taken
+// anew before each sub-step (the flow may speed up within one Advance: the pre-flow's requests
+// span several stable steps, and a new flow step raises the inlet at once). `beforeSubStep(h)`
+// runs before each sub-step of length h (the pre-flow's held-bed drag).
+void CfdService::step(double target, AdvanceReply& r, bool reportSubSteps,
+                      const std::function<void(double)>& beforeSubStep) {
   const double span = target - solver_->time();
   if (span < -1e-12)
     throw peerError(fmt() << "Advance to t = " << target << " s is before the CFD's time "
                           << solver_->time() << " s");
   if (span <= 0) return;
-  const double stable = solver_->stableTimeStep();
+  // Never longer than the stable step at the fastest flow step either, as the coupler's own
+  // pre-flow step (docs/coupler.md): the flow speeds up within the span.
+  const auto stableNow = [this] {
+    const double s = solver_->stableTimeStep();
+    return fastestFlowStep_ > 0 ? std::min(s, fastestFlowStep_) : s;
+  };
+  const double stable = stableNow();
   const long n = std::max(1L, static_cast<long>(std::ceil(span / stable - 1e-9)));
   if (reportSubSteps && n > mostSubSteps_) {  // what slows the CFD, said once per new largest count
     mostSubSteps_ = n;
@@ -160,11 +171,20 @@ void CfdService::step(double target, AdvanceReply& r, bool reportSubSteps) {
     }
     log().info(m);
   }
-  for (long i = 0; i < n; ++i) {
-    const auto rep = solver_->advance(span / static_cast<double>(n));
+  const double end = 1e-12 * std::max(1.0, std::fabs(target));
+  for (long k = n;;) {
+    const double remaining = target - solver_->time();
+    if (remaining <= end) break;
+    const double h = remaining / static_cast<double>(k);
+    if (beforeSubStep) beforeSubStep(h);
+    const auto rep = solver_->advance(h);
     r.iterations += static_cast<std::uint32_t>(rep.outerIterations);
     r.residual = rep.continuityResidual;
     r.momentumResidual = rep.momentumResidual;
+    // The sub-steps left: the rest of the span in steps of at most the stable step now.
+    const double rest = target - solver_->time();
+    if (rest <= end) break;
+    k = std::max(1L, static_cast<long>(std::ceil(rest / stableNow() - 1e-9)));
   }
   solver_->setTime(target);
 }
@@ -186,12 +206,14 @@ AdvanceReply CfdService::advance(const Advance& a, const Header&) {
         for (auto& w : held_->angularVelocity) w.setZero();
       }
       solver_->setInletVelocity(a.inletVelocity);
-      if (forces_->settings().heldBedDrag && held_ && held_->size() > 0)
-        (void)couple(*held_, a.targetTime - solver_->time());
-      else
+      if (forces_->settings().heldBedDrag && held_ && held_->size() > 0) {
+        // The held bed's drag on the flow of each sub-step, as when each was its own request.
+        step(a.targetTime, r, false, [this](double h) { (void)couple(*held_, h); });
+      } else {
         solver_->setParticleMomentumSource(
             std::vector<Vec3>(setup_.grid.cellCount(), Vec3::Zero()));
-      step(a.targetTime, r, false);
+        step(a.targetTime, r, false);
+      }
       break;
     case Stage::OneWay:  // held: the developed flow is frozen and imposed on the DEM
       held_.reset();

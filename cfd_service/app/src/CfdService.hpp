@@ -4,6 +4,7 @@
 // (armorflow::fluid), feeds the equal and opposite momentum source to the flow, advances, and
 // returns the forces and the probe samples; at the start of the one-way stage it returns the
 // developed flow field.
+#include <functional>
 #include <memory>
 #include <optional>
 
@@ -28,8 +29,10 @@ class CfdService : public wire::SolverHandler {
   fluid::FlowField flowField() const;
   wire::ForceData couple(const wire::ParticleData& p, double dt);
   // reportSubSteps: log each new largest sub-step count (not in the pre-flow, whose requests may
-  // span several stable steps by design: coupling.preflow.steps_per_request).
-  void step(double target, wire::AdvanceReply& r, bool reportSubSteps = true);
+  // span several stable steps by design: coupling.preflow.steps_per_request). beforeSubStep(h)
+  // runs before each sub-step of h seconds.
+  void step(double target, wire::AdvanceReply& r, bool reportSubSteps = true,
+            const std::function<void(double)>& beforeSubStep = {});
   wire::ProbeData probes() const;
 
   wire::RunSetup setup_;
@@ -42,6 +45,7 @@ class CfdService : public wire::SolverHandler {
   // The particles as the pre-flow holds them (velocities zero): their drag's reaction on the
   // fluid while the flow develops (ForceSettings::heldBedDrag).
   std::optional<wire::ParticleData> held_;
+  double fastestFlowStep_ = 0;  // s, the stable step at the fastest flow step (SetupReply)
   long mostSubSteps_ = 1;  // the most CFD sub-steps per Advance so far (logged when it grows)
 };
 
