@@ -26,7 +26,8 @@ coupling:
             steps_per_request: 10}   # ten CFD steps per exchange (docs/coupler.md)
   one_way: {enabled: true, duration: 0.05}
   # Both solvers at once (the DEM takes the forces of the step before): the two-way stage took
-  # 12.3 s wall instead of 17.2 s staggered (docs/flume.md, session 16).
+  # 12.3 s wall instead of 17.2 s staggered (docs/flume.md, session 16). Here the CFD is the
+  # slower solver, and its next request goes out as soon as the DEM's state is in (session 17).
   scheme: parallel
   forces:
     drag: {law: di_felice}

@@ -151,8 +151,12 @@ void CfdService::step(double target, AdvanceReply& r, bool reportSubSteps,
   // Never longer than the stable step at the fastest flow step either, as the coupler's own
   // pre-flow step (docs/coupler.md): the flow speeds up within the span.
   const auto stableNow = [this] {
-    const double s = solver_->stableTimeStep();
-    return fastestFlowStep_ > 0 ? std::min(s, fastestFlowStep_) : s;
+    double s = solver_->stableTimeStep();
+    if (fastestFlowStep_ > 0) s = std::min(s, fastestFlowStep_);
+    if (!(s > 0) || !std::isfinite(s))
+      throw numericalError(fmt() << "CFD numerical failure: stable time step " << s
+                                 << " s at t = " << solver_->time() << " s");
+    return s;
   };
   const double stable = stableNow();
   const long n = std::max(1L, static_cast<long>(std::ceil(span / stable - 1e-9)));
