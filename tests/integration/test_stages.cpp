@@ -1,6 +1,7 @@
 // The real executables on loopback (ipc), through all stages: pre-flow, one-way, two-way, settle.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <fstream>
 #include <sstream>
 
@@ -253,11 +254,11 @@ TEST(CoupledRun, ExchangeIsTheWallBeyondTheSolversComputeOnTheCriticalPath) {
 // as its data are in, before the other solver's reply (Conductor: mayPipeline), when no output or
 // checkpoint comes between the two steps. The data flow is the same, so the results must be the
 // same bit for bit as those of a run whose output after every step keeps every request in its
-// own step. Runs the tiny case both ways with `sets` and returns the requests sent ahead per
-// solver in the pipelined run, as "DEM CFD".
+// own step. Runs the tiny case both ways with `sets` and returns the requests sent ahead in the
+// pipelined run: {DEM, CFD}.
 namespace {
-std::string pipelinedRunEqualsUnpipelined(const std::string& dir,
-                                          const std::vector<std::string>& sets) {
+std::array<int, 2> pipelinedRunEqualsUnpipelined(const std::string& dir,
+                                                 const std::vector<std::string>& sets) {
   std::string ahead[2][2];
   const char* intervals[2] = {"1e-5", "10"};
   for (int i = 0; i < 2; ++i) {
@@ -307,28 +308,24 @@ std::string pipelinedRunEqualsUnpipelined(const std::string& dir,
   out >> common >> bad;
   EXPECT_GE(common, 3) << c.out;  // the run's start and each flow step's end
   EXPECT_EQ(bad, 0) << c.out;
-  return ahead[1][0] + " " + ahead[1][1];
+  return {std::stoi("0" + ahead[1][0]), std::stoi("0" + ahead[1][1])};
 }
 }  // namespace
 
 // Stiff contacts (kn = 1e8 N/m) make the DEM's steps here about 15x the CFD's, so the CFD's reply
 // comes first and the DEM's requests go ahead.
 TEST(CoupledRun, ParallelSchemeSendsTheDemsNextRequestAheadWithTheSameResults) {
-  std::istringstream ahead(pipelinedRunEqualsUnpipelined(
+  const auto ahead = pipelinedRunEqualsUnpipelined(
       tempDir("ahead"), {"dem.contact.stone.kn=1e8", "dem.contact.stone.ks=1e8",
-                         "dem.contact.wall.kn=1e8", "dem.contact.wall.ks=1e8"}));
-  int dem = -1, cfd = -1;
-  ahead >> dem >> cfd;
-  EXPECT_GT(dem, 20) << "of about 58 two-way steps that may go ahead";
+                         "dem.contact.wall.kn=1e8", "dem.contact.wall.ks=1e8"});
+  EXPECT_GT(ahead[0], 20) << "of about 58 two-way steps that may go ahead";
 }
 
 // The tiny case's own soft contacts (kn = 1e5 N/m) make the DEM's steps a fraction of the
 // CFD's, so the DEM's reply comes first and the CFD's requests go ahead with the DEM's state.
 TEST(CoupledRun, ParallelSchemeSendsTheCfdsNextRequestAheadWithTheSameResults) {
-  std::istringstream ahead(pipelinedRunEqualsUnpipelined(tempDir("cfd-ahead"), {}));
-  int dem = -1, cfd = -1;
-  ahead >> dem >> cfd;
-  EXPECT_GT(cfd, 20) << "of about 58 two-way steps that may go ahead";
+  const auto ahead = pipelinedRunEqualsUnpipelined(tempDir("cfd-ahead"), {});
+  EXPECT_GT(ahead[1], 20) << "of about 58 two-way steps that may go ahead";
 }
 
 // The default scenario's second pre-flow raises the inlet from 1.0 to 1.7 m/s at once. With ten

@@ -10,7 +10,6 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
 #include "armorflow/common/Error.hpp"
 
@@ -46,15 +45,6 @@ void writeFileDurably(const std::string& path, std::string_view bytes) {
     if (!out) throw ioError("cannot write " + tmp + " (" + std::to_string(bytes.size()) + " bytes)");
   }
   commitFile(tmp, path);
-}
-
-std::string readWholeFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ioError("cannot open " + path + ": " + std::strerror(errno));
-  std::ostringstream s;
-  s << in.rdbuf();
-  if (in.bad()) throw ioError("cannot read " + path);
-  return s.str();
 }
 
 std::uint32_t crc32Of(std::string_view bytes) {

@@ -1,10 +1,10 @@
 #include "armorflow/dem/RevetmentConfig.hpp"
 
 #include <cstdlib>
-#include <fstream>
 #include <sstream>
 
 #include "armorflow/common/Error.hpp"
+#include "armorflow/common/FileBytes.hpp"
 #include "armorflow/common/Hash.hpp"
 #include "armorflow/dem/DemSettings.hpp"
 #include "armorflow/dem/Revetment.hpp"
@@ -146,12 +146,11 @@ RevetmentSettings readRevetmentSettings(const config::Config& c) {
 }
 
 std::optional<std::uint64_t> fileFingerprint(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  if (in.bad()) return std::nullopt;
-  return fnv1a64(bytes.str());
+  try {
+    return fnv1a64(readWholeFile(path));
+  } catch (const Error&) {
+    return std::nullopt;
+  }
 }
 
 std::string revetmentCacheFile(const std::string& sectionYaml, const Vec3& gravity,

@@ -8,6 +8,8 @@
 #include <string>
 #include <string_view>
 
+#include "armorflow/common/FileBytes.hpp"
+
 namespace armorflow::coupling {
 
 // The temporary name used for `path` while it is written ("results.h5" -> "results.h5.part").
@@ -18,8 +20,8 @@ void fsyncPath(const std::string& path);
 void commitFile(const std::string& tmp, const std::string& path);
 // Writes `bytes` to partName(path) and commits it.
 void writeFileDurably(const std::string& path, std::string_view bytes);
-// The whole file as bytes; throws Error(Io) naming the path.
-std::string readWholeFile(const std::string& path);
+// The whole file as bytes; throws Error(Io) naming the path (armorflow/common/FileBytes.hpp).
+using ::armorflow::readWholeFile;
 // CRC-32 (zlib, ISO 3309 polynomial) of the bytes.
 std::uint32_t crc32Of(std::string_view bytes);
 
