@@ -168,6 +168,39 @@ TEST(Checkpoint, KilledAndResumedRunEqualsTheUninterruptedOne) {
   }
 }
 
+// The flume campaigns run the parallel scheme, whose two-way steps carry the forces of the step
+// before and send one solver's next request ahead of time. Killed at the start of coupling step
+// 114 (the second two-way stage, steps 87-118), right after the checkpoint of step 113, and
+// resumed, the run equals the uninterrupted one; and its counts of requests sent ahead (status.txt)
+// are those of the whole run, as the uninterrupted run's: one per two-way step that may go ahead
+// (54 here), whichever solver replied first, and at most 5 of them after the checkpoint.
+TEST(Checkpoint, KilledAndResumedParallelRunEqualsTheUninterruptedOne) {
+  const std::string dir = tempDir("ckpt-parallel");
+  const std::vector<std::string> sets{"--set", "coupling.scheme=parallel",
+                                      "--set", "output.interval=0.03",
+                                      "--set", "checkpoint.interval=0.03"};
+  const auto ref = run(tinyRun(dir + "/ref", sets), dir, 120s);
+  ASSERT_EQ(ref.code, 0) << ref.err;
+  const std::string run1 = dir + "/run";
+  const auto killed = runWithEnv(tinyRun(run1, sets), dir, "ARMORFLOW_TEST_KILL_AT_STEP", "114");
+  ASSERT_EQ(killed.code, 128 + SIGKILL) << killed.err;
+  ASSERT_EQ(manifestSteps(run1).back(), 113) << readFile(run1 + "/checkpoints/manifest.yaml");
+  const auto resumed = run({bin("armorflow"), "resume", run1}, dir, 120s);
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_NE(resumed.err.find("resuming from checkpoint step-000000113"), std::string::npos)
+      << resumed.err;
+  EXPECT_EQ(compareRuns(dir, dir + "/ref", run1).substr(0, 4), "same")
+      << compareRuns(dir, dir + "/ref", run1);
+  const auto ahead = [](const std::string& status) {
+    return std::stoi(value(status, "dem_requests_sent_ahead")) +
+           std::stoi(value(status, "cfd_requests_sent_ahead"));
+  };
+  const std::string refStatus = readFile(dir + "/ref/status.txt");
+  const std::string runStatus = readFile(run1 + "/status.txt");
+  EXPECT_GT(ahead(refStatus), 40) << refStatus;
+  EXPECT_EQ(ahead(runStatus), ahead(refStatus)) << runStatus;
+}
+
 TEST(Checkpoint, ResumeWithoutACheckpointIsRefusedNamingTheManifest) {
   const std::string dir = tempDir("ckpt-none");
   fs::copy_file(src("tests/integration/configs/tiny.yaml"), dir + "/config.yaml");

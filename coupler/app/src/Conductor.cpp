@@ -710,6 +710,8 @@ void Group::carriedFields(G& g, S& c, F&& f) {
   f(g.demCompute_, c.demCompute);
   f(g.cfdCompute_, c.cfdCompute);
   f(g.exchange_, c.exchangeSeconds);
+  f(g.demSentAhead_, c.demRequestsSentAhead);
+  f(g.cfdSentAhead_, c.cfdRequestsSentAhead);
   f(g.demState_, c.demState);
   f(g.forces_, c.forces);
 }
@@ -760,8 +762,9 @@ void Group::writeRunningStatus() const {
   const auto pos = out_->position();
   std::ostringstream st;
   st << "state: running\ncoupling_steps: " << step_ << "\nsimulated_seconds: " << t_ - s_.startTime
-     << "\noutput_snapshots: " << pos.snapshots << "\nseries_rows: " << pos.seriesRows
-     << "\nlast_checkpoint: "
+     << "\ndem_requests_sent_ahead: " << demSentAhead_
+     << "\ncfd_requests_sent_ahead: " << cfdSentAhead_ << "\noutput_snapshots: " << pos.snapshots
+     << "\nseries_rows: " << pos.seriesRows << "\nlast_checkpoint: "
      << (store_ && !store_->entries().empty() ? store_->entries().back().id : std::string("none"))
      << "\n";
   coupling::writeFileDurably((fs::path(o_.runDir) / "status.txt").string(), st.str());

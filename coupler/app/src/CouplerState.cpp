@@ -10,7 +10,7 @@ namespace armorflow::coupler {
 namespace {
 
 constexpr char kMagic[8] = {'A', 'F', 'C', 'P', 'L', 'S', 'T', '\0'};
-constexpr std::uint32_t kVersion = 2;  // 2: exchangeSeconds
+constexpr std::uint32_t kVersion = 3;  // 2: exchangeSeconds; 3: requests sent ahead
 constexpr std::uint32_t kByteOrder = 0x01020304;
 
 template <class IO>
@@ -142,7 +142,7 @@ class Reader {
 };
 
 // The field order, in one place for both directions (S is CouplerState or const CouplerState).
-// Version 1 had no exchangeSeconds.
+// Version 1 had no exchangeSeconds, versions 1-2 no counts of requests sent ahead (read as 0).
 template <class IO, class S>
 void allFields(IO& io, S& s, std::uint32_t version) {
   io(s.configCrc);
@@ -153,6 +153,7 @@ void allFields(IO& io, S& s, std::uint32_t version) {
   io(s.demStableTimeStep), io(s.demKineticEnergy), io(s.stage), io(s.inlet);
   io(s.wallSeconds), io(s.demSeconds), io(s.cfdSeconds), io(s.demCompute), io(s.cfdCompute);
   if (version >= 2) io(s.exchangeSeconds);
+  if (version >= 3) io(s.demRequestsSentAhead), io(s.cfdRequestsSentAhead);
   io(s.output.seriesRows), io(s.output.probeRows), io(s.output.snapshots);
   io(s.demState), io(s.forces);
 }

@@ -41,6 +41,8 @@ struct CouplerState {
   // Wall-time accounting (s).
   double wallSeconds = 0, demSeconds = 0, cfdSeconds = 0, demCompute = 0, cfdCompute = 0;
   double exchangeSeconds = 0;       // beyond the solvers' compute on the critical path (Conductor)
+  // Two-way requests the parallel scheme sent ahead (status.txt), over the whole run.
+  std::uint64_t demRequestsSentAhead = 0, cfdRequestsSentAhead = 0;
   coupling::OutputPosition output;  // results.h5 up to here belongs to the checkpoint
   std::optional<wire::ParticleData> demState;  // the DEM's latest state (to the CFD next)
   std::optional<wire::ForceData> forces;       // forces of the previous step (parallel scheme)
