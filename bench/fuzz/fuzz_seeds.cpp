@@ -98,10 +98,14 @@ std::vector<std::pair<std::string, Body>> bodies() {
   b.emplace_back("setup_reply", sr);
   b.emplace_back("time_step", TimeStep{1e-4, 1e-3, 1e-3, 10});
   b.emplace_back("ack", Ack{});
-  b.emplace_back("advance_preflow", Advance{Stage::PreFlow, 0.1, 0.3, true, particles(true), {}, {}, {}});
-  b.emplace_back("advance_cfd", Advance{Stage::TwoWay, 0.2, 0.3, false, particles(false), {}, {}, {}});
-  b.emplace_back("advance_dem_forces", Advance{Stage::TwoWay, 0.2, 0.3, false, {}, forces(), {}, {}});
-  b.emplace_back("advance_dem_flow", Advance{Stage::OneWay, 0.2, 0.3, true, {}, {}, flow(true), {}});
+  b.emplace_back("advance_preflow",
+                 Advance{Stage::PreFlow, 0.1, 0.3, true, particles(true), {}, {}, {}, {}});
+  b.emplace_back("advance_cfd",
+                 Advance{Stage::TwoWay, 0.2, 0.3, false, particles(false), {}, {}, {}, {}});
+  b.emplace_back("advance_dem_forces",
+                 Advance{Stage::TwoWay, 0.2, 0.3, false, {}, forces(), {}, {}, {}});
+  b.emplace_back("advance_dem_flow",
+                 Advance{Stage::OneWay, 0.2, 0.3, true, {}, {}, flow(true), {}, {}});
   AdvanceReply dem;
   dem.stage = Stage::TwoWay;
   dem.reachedTime = 0.2;

@@ -267,6 +267,37 @@ TEST(NumericalFailure, NanInTheDemStateStopsTheRunInThatStepAndTheCheckpointStil
   EXPECT_EQ(compareRuns(dir, dir + "/ref", runDir).substr(0, 4), "same") << compareRuns(dir, dir + "/ref", runDir);
 }
 
+// Nothing reads the DEM's state (porosity and particles, 0.7 MB on the flume grid) during the
+// held stages, so the coupler asks for it only in their last step (Advance.want_state). A NaN
+// injected into the first DEM state sent at t >= 0.305 s, within the one-way stage (steps 19-24,
+// t = 0.303-0.322 s), therefore arrives with the stage's last step, not the one after 0.305 s.
+TEST(NumericalFailure, HeldStagesSendTheDemStateOnlyInTheirLastStep) {
+  const std::string dir = tempDir("held-state");
+  const auto ref = run(tinyRun(dir + "/ref"), dir, 120s);
+  ASSERT_EQ(ref.code, 0) << ref.err;
+  const std::string h5 = dir + "/ref/results.h5";
+  // The first flow step's one-way stage (the second flow step's starts after t = 0.7 s).
+  const std::string oneWay = "(f['series/stage'][:] == 2) & (f['series/time'][:] < 0.5)";
+  const double first = std::stod(h5py(h5, "repr(float(f['series/time'][:][" + oneWay + "][0]))"));
+  const double last = std::stod(h5py(h5, "repr(float(f['series/time'][:][" + oneWay + "][-1]))"));
+  const int lastStep = std::stoi(h5py(h5, "int(f['series/step'][:][" + oneWay + "][-1])"));
+  const double injectAt = 0.305;
+  ASSERT_LT(first, injectAt);
+  ASSERT_LT(injectAt + 0.005, last) << "the injection must fall before the stage's last step";
+  const auto r = runWithEnv(tinyRun(dir + "/run"), dir, "ARMORFLOW_INJECT_NAN",
+                            "particle_velocity:1:" + std::to_string(injectAt));
+  ASSERT_EQ(r.code, 6) << r.err;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(
+      r.err, m,
+      std::regex("non-finite value nan in 'particle_velocity' from dem_service \\([^)]*\\) at "
+                 "particle id [0-9]+, simulated time t = ([0-9.e+-]+) s \\(coupling step "
+                 "([0-9]+), one-way stage\\)")))
+      << r.err;
+  EXPECT_NEAR(std::stod(m[1]), last, 1e-6);  // the message has six digits
+  EXPECT_EQ(std::stoi(m[2]), lastStep);
+}
+
 TEST(NumericalFailure, NanInThePorosityNamesTheCell) {
   const std::string dir = tempDir("ckpt-nan-cell");
   // Cell 37 of the 8 x 4 x 4 grid is (i, j, k) = (5, 0, 1).

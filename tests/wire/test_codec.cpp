@@ -56,7 +56,8 @@ TEST(Codec, AdvanceWithParticlesRoundTripsExactly) {
   m.header.step = 7;
   m.header.time = 1.25;
   m.header.sequence = 3;
-  m.body = Advance{Stage::TwoWay, 1.5, 1.7, false, particles(5), std::nullopt, std::nullopt, std::nullopt};
+  m.body = Advance{Stage::TwoWay, 1.5,          1.7,          false,       particles(5),
+                   std::nullopt,  std::nullopt, std::nullopt, std::nullopt};
   DecodeContext ctx;
   ctx.grid = grid();
   const Message r = roundTrip(m, ctx);
@@ -76,16 +77,35 @@ TEST(Codec, AdvanceWithParticlesRoundTripsExactly) {
 // Advance.load_factor (proto3 optional): set travels exactly, unset stays unset (the DEM reads 1).
 TEST(Codec, AdvanceLoadFactorTravelsOnlyWhenSet) {
   Message m;
-  m.body = Advance{Stage::OneWay, 0.5, 1.0, false, std::nullopt, std::nullopt, std::nullopt, 0.3};
+  m.body = Advance{Stage::OneWay, 0.5,          1.0, false,       std::nullopt,
+                   std::nullopt,  std::nullopt, 0.3, std::nullopt};
   const Message a = roundTrip(m);
   ASSERT_TRUE(std::get<Advance>(a.body).loadFactor);
   EXPECT_EQ(*std::get<Advance>(a.body).loadFactor, 0.3);
-  m.body = Advance{Stage::OneWay, 0.5, 1.0, false, std::nullopt, std::nullopt, std::nullopt, 0.0};
+  m.body = Advance{Stage::OneWay, 0.5,          1.0, false,       std::nullopt,
+                   std::nullopt,  std::nullopt, 0.0, std::nullopt};
   const Message z = roundTrip(m);  // 0 is a value, not "absent"
   ASSERT_TRUE(std::get<Advance>(z.body).loadFactor);
   EXPECT_EQ(*std::get<Advance>(z.body).loadFactor, 0.0);
-  m.body = Advance{Stage::OneWay, 0.5, 1.0, false, std::nullopt, std::nullopt, std::nullopt, std::nullopt};
+  m.body = Advance{Stage::OneWay, 0.5,          1.0,          false,       std::nullopt,
+                   std::nullopt,  std::nullopt, std::nullopt, std::nullopt};
   EXPECT_FALSE(std::get<Advance>(roundTrip(m).body).loadFactor);
+}
+
+// Advance.want_state (proto3 optional): false travels as false (not as "absent", which means
+// true), true as true, unset stays unset.
+TEST(Codec, AdvanceWantStateTravelsOnlyWhenSet) {
+  Message m;
+  for (const bool want : {false, true}) {
+    m.body = Advance{Stage::Settle, 0.5,          0.0,          false, std::nullopt,
+                     std::nullopt,  std::nullopt, std::nullopt, want};
+    const auto w = std::get<Advance>(roundTrip(m).body).wantState;
+    ASSERT_TRUE(w) << want;
+    EXPECT_EQ(*w, want);
+  }
+  m.body = Advance{Stage::Settle, 0.5,          0.0,          false,       std::nullopt,
+                   std::nullopt,  std::nullopt, std::nullopt, std::nullopt};
+  EXPECT_FALSE(std::get<Advance>(roundTrip(m).body).wantState);
 }
 
 // The developed flow of the one-way stage: k and epsilon are optional cell arrays, exact when
@@ -233,7 +253,8 @@ TEST(Codec, VersionMismatchNamesBothVersions) {
 
 TEST(Codec, ShapeSizeAndFrameErrorsAreRefused) {
   Message m;
-  m.body = Advance{Stage::TwoWay, 1, 1, false, particles(3), std::nullopt, std::nullopt, std::nullopt};
+  m.body = Advance{Stage::TwoWay, 1,           1, false, particles(3), std::nullopt, std::nullopt,
+                   std::nullopt,  std::nullopt};
   {
     auto frames = encode(m);
     frames.pop_back();  // one described frame missing
@@ -301,7 +322,8 @@ TEST(Codec, PhysicallyInvalidValuesAreRefused) {
   auto p = particles(2);
   p.porosity[0] = 1.5;
   Message m;
-  m.body = Advance{Stage::TwoWay, 1, 1, false, p, std::nullopt, std::nullopt, std::nullopt};
+  m.body = Advance{Stage::TwoWay, 1,           1, false, p, std::nullopt, std::nullopt,
+                   std::nullopt,  std::nullopt};
   auto frames = encode(m);
   EXPECT_NE(decodeError(frames).find("expected a value in [0, 1]"), std::string::npos);
   p = particles(2);
@@ -310,7 +332,8 @@ TEST(Codec, PhysicallyInvalidValuesAreRefused) {
   frames = encode(m);
   EXPECT_NE(decodeError(frames).find("particle id 101"), std::string::npos);
   for (double bad : {-0.1, 1.5, std::nan("")}) {
-    m.body = Advance{Stage::OneWay, 1, 1, false, std::nullopt, std::nullopt, std::nullopt, bad};
+    m.body = Advance{Stage::OneWay, 1,   1,           false, std::nullopt, std::nullopt,
+                     std::nullopt,  bad, std::nullopt};
     frames = encode(m);
     const std::string e = decodeError(frames);
     EXPECT_NE(e.find("Advance load_factor is"), std::string::npos) << bad << ": " << e;
@@ -359,7 +382,8 @@ TEST(Codec, ShapeWhoseByteSizeWrapsAroundIsRefused) {
       << decodeError(frames);
   // The same through the row count of a particle array: 2^61 ids in an empty frame.
   Message m;
-  m.body = Advance{Stage::TwoWay, 1, 1, false, particles(2), std::nullopt, std::nullopt, std::nullopt};
+  m.body = Advance{Stage::TwoWay, 1,           1, false, particles(2), std::nullopt, std::nullopt,
+                   std::nullopt,  std::nullopt};
   auto adv = encode(m);
   armorflow::v1::Envelope env;
   ASSERT_TRUE(env.ParseFromArray(adv[0].data(), static_cast<int>(adv[0].size())));

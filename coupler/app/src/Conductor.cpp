@@ -96,9 +96,10 @@ class Group {
   // One coupling step of `stage` to `target`: requests to the CFD and DEM per the scheme.
   // `nextTarget`: the end of the next coupling step when it is a two-way step of the same stage
   // (the parallel scheme may then send the next request of the solver that replied first early,
-  // see step()).
+  // see step()). `lastOfStage`: the stage's last coupling step (a held stage then asks the DEM
+  // for its state).
   void step(Stage stage, double target, double inlet, bool newStage,
-            std::optional<double> nextTarget = std::nullopt);
+            std::optional<double> nextTarget = std::nullopt, bool lastOfStage = true);
   bool mayPipeline(double target) const;
   // Whether the output / checkpoint interval ends at time t (s): one is written after the step.
   bool outputDue(double t) const { return s_.outputInterval > 0 && t + 1e-12 >= nextOutput_; }
@@ -331,18 +332,25 @@ bool Group::mayPipeline(double target) const {
 }
 
 void Group::step(Stage stage, double target, double inlet, bool newStage,
-                 std::optional<double> nextTarget) {
+                 std::optional<double> nextTarget, bool lastOfStage) {
   if (killAtStep_ && step_ + 1 == *killAtStep_) ::raise(SIGKILL);  // test hook
   stage_ = stage;
   inlet_ = inlet;
   lastStepDt_ = target - t_;
   ++step_;
-  Advance toCfd{stage, target, inlet, newStage, std::nullopt, std::nullopt, std::nullopt, std::nullopt};
-  Advance toDem{stage, target, inlet, newStage, std::nullopt, std::nullopt, std::nullopt, std::nullopt};
+  Advance toCfd{stage,        target,       inlet,        newStage,    std::nullopt,
+                std::nullopt, std::nullopt, std::nullopt, std::nullopt};
+  Advance toDem{stage,        target,       inlet,        newStage,    std::nullopt,
+                std::nullopt, std::nullopt, std::nullopt, std::nullopt};
   // The load ramp: the DEM applies this fraction of the frozen flow's loads in this step (the
   // value at the step's end, so the step that ends the ramp applies the full loads).
   if (stage == Stage::OneWay && s_.oneWayRamp > 0)
     toDem.loadFactor = coupling::halfCosineRamp(target - cur_.phaseStart, s_.oneWayRamp);
+  // In the held stages nobody uses the DEM's state (porosity and particles) before the next
+  // stage sends it to the CFD: only their last step asks for it. A reply without it makes the
+  // state of an earlier step void (demReply), so a checkpoint never carries a stale one.
+  const bool held = stage == Stage::OneWay || stage == Stage::Settle;
+  if (held && !lastOfStage) toDem.wantState = false;
   const bool coupled = stage == Stage::TwoWay;
   // This step's requests may have gone out during the last step (mayPipeline).
   const auto sentAhead = [&](std::optional<double>& sentFor, const char* who) {
@@ -381,6 +389,8 @@ void Group::step(Stage stage, double target, double inlet, bool newStage,
         throw peerError(fmt() << "dem_service sent porosity for " << r->particles->porosity.size()
                               << " cells, the grid has " << s_.grid.cellCount());
       demState_ = std::move(r->particles);
+    } else if (held) {
+      demState_.reset();  // the DEM moved: the state before is not the DEM's any more
     }
     demCompute_ += r->computeSeconds;
     lastDem_ = std::move(*r);
@@ -466,7 +476,7 @@ void Group::step(Stage stage, double target, double inlet, bool newStage,
           awaitAll({dem_.get(), cfd_.get()}, [&](std::size_t i, Message& m, std::size_t pending) {
             replyAt_[i] = Clock::now();
             if (pending == 0 || !coupled || !nextTarget) return;
-            Advance next{Stage::TwoWay, *nextTarget,  inlet,        false,
+            Advance next{Stage::TwoWay, *nextTarget,  inlet,        false,       std::nullopt,
                          std::nullopt,  std::nullopt, std::nullopt, std::nullopt};
             if (i == 1) {
               cfdReply(std::move(m));
@@ -587,7 +597,8 @@ void Group::advanceSchedule() {
     if (cur_.phaseSteps >= n) return enterPhase(next);
     const long i = cur_.phaseSteps + 1;
     step(stage, target(i), inlet, i == 1,
-         stage == Stage::TwoWay && i < n ? std::optional<double>(target(i + 1)) : std::nullopt);
+         stage == Stage::TwoWay && i < n ? std::optional<double>(target(i + 1)) : std::nullopt,
+         i >= n);
     cur_.phaseSteps = i;
     if (i >= n) enterPhase(next);
   };
@@ -827,7 +838,7 @@ RunSummary Group::run() {
       resendHeldBed_ = true;
     } else {
       // The DEM's initial state (held pre-flow request to the current time: nothing moves).
-      dem_->send(Advance{Stage::PreFlow, t_, 0.0, true, {}, {}, {}, {}}, 0, t_);
+      dem_->send(Advance{Stage::PreFlow, t_, 0.0, true, {}, {}, {}, {}, {}}, 0, t_);
       auto r = dem_->await<AdvanceReply>("AdvanceReply");
       checkClock(*dem_, r.reachedTime, t_);
       if (!r.particles) throw peerError("dem_service sent no initial porosity and particle states");

@@ -433,6 +433,7 @@ std::vector<zmq::message_t> encode(const Message& m) {
           x->set_inlet_velocity(b.inletVelocity);
           x->set_new_stage(b.newStage);
           if (b.loadFactor) x->set_load_factor(*b.loadFactor);
+          if (b.wantState) x->set_want_state(*b.wantState);
           if (b.particles) writeParticles(w, *b.particles);
           if (b.forces) writeForces(w, *b.forces);
           if (b.flow) writeFlow(w, *b.flow);
@@ -599,6 +600,7 @@ Message decode(std::vector<zmq::message_t>& frames, const DecodeContext& ctx) {
                  ", expected a value in [0, 1]");
         b.loadFactor = x.load_factor();
       }
+      if (x.has_want_state()) b.wantState = x.want_state();
       if (r.has("porosity")) b.particles = readParticles(r);
       if (r.has("force_id")) b.forces = readForces(r);
       if (r.has("flow_velocity")) b.flow = readFlow(r);
@@ -619,12 +621,13 @@ Message decode(std::vector<zmq::message_t>& frames, const DecodeContext& ctx) {
       b.kineticEnergy = x.kinetic_energy();
       b.computeSeconds = x.compute_seconds();
       if (x.has_momentum_residual()) b.momentumResidual = x.momentum_residual();
+      // The arrays first: a non-finite state is then reported naming its particle or cell.
+      if (r.has("porosity")) b.particles = readParticles(r);
       if (!std::isfinite(b.residual) || !std::isfinite(b.maxVelocity) ||
           !std::isfinite(b.kineticEnergy) || !std::isfinite(b.momentumResidual.value_or(0.0)))
         throw numericalError("non-finite residual, velocity or kinetic energy reported by " +
                              ctx.peer + " at simulated time t = " + std::to_string(m.header.time) +
                              " s");
-      if (r.has("porosity")) b.particles = readParticles(r);
       if (r.has("force_id")) b.forces = readForces(r);
       if (r.has("flow_velocity")) b.flow = readFlow(r);
       if (r.has("probe_velocity")) b.probes = readProbes(r);

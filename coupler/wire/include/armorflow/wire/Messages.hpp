@@ -107,6 +107,8 @@ struct Advance {
   std::optional<ForceData> forces;        // to the DEM, two-way
   std::optional<FlowFieldData> flow;      // to the DEM, one-way
   std::optional<double> loadFactor;       // to the DEM, one-way: loads x this (absent = 1)
+  // To the DEM, one-way and settle: whether its reply carries its state (absent = true).
+  std::optional<bool> wantState;
 };
 struct AdvanceReply {
   Stage stage = Stage::Unspecified;
