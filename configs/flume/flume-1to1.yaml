@@ -107,7 +107,11 @@ dem:
     # Undamped settling on the 1:1 slope: the damped build (local damping 0.7, porosity 0.474,
     # one stone still rolling at 0.057 m/s) slumped 3 s into the two-way stage at 1.0 m/s
     # (172 of 245 stones > 0.5 Dn50, session 4), while the undamped build (porosity 0.52) stood
-    # through 40 s at 1.0 m/s (4 stones > 0.5 Dn50, session 3). docs/flume.md.
+    # through 40 s at 1.0 m/s (4 stones > 0.5 Dn50, session 3). With the toe beam and the
+    # put-back stones the damped build no longer slumps (three seeds, session 18): half as many
+    # stones are put back (24-30 of 245, undamped 50-57), but its layers move only at 2.0 m/s
+    # (9-11 stones beyond 0.25 Dn50; at 1.7 m/s 0, 1 and 10), later than the flume's onset at
+    # 1.7 m/s, so the 1:1 stays undamped (porosity 0.44-0.46 either way). docs/flume.md.
     settle: {local_damping: 0.0}
 
 cfd:
