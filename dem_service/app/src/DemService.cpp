@@ -251,22 +251,12 @@ AdvanceReply DemService::advance(const Advance& a, const Header&) {
   r.reachedTime = model_->time();
   r.stableTimeStep = model_->criticalTimeStep();
   r.kineticEnergy = kineticEnergy();
-  // A state the coupler did not ask for still goes out when it is not finite: the decoder then
-  // names the particle and the array, not only the kinetic energy.
-  if (!sendState && !stateIsFinite()) sendState = true;
   if (sendState) {
     r.particles = state();
     if (injection_ && !injection_->done && r.reachedTime >= injection_->time - 1e-12) injectNan(*r.particles);
   }
   r.computeSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
-}
-
-bool DemService::stateIsFinite() const {
-  for (const auto& b : model_->bodies())
-    if (!b.position.allFinite() || !b.velocity.allFinite() || !b.angularVelocity.allFinite())
-      return false;
-  return true;
 }
 
 double DemService::kineticEnergy() const {

@@ -27,7 +27,6 @@ class DemService : public wire::SolverHandler {
   void applyForces(const wire::ForceData& f);
   void applyFrozenFlow(double loadFactor);  // loads of the frozen flow x loadFactor (the ramp)
   long substepsTo(double target) const;
-  bool stateIsFinite() const;  // every body's position and velocities
   double kineticEnergy() const;
   void readInjection();
   void injectNan(wire::ParticleData& p);
