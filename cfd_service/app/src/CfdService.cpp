@@ -176,19 +176,18 @@ void CfdService::step(double target, AdvanceReply& r, bool reportSubSteps,
     log().info(m);
   }
   const double end = 1e-12 * std::max(1.0, std::fabs(target));
-  for (long k = n;;) {
-    const double remaining = target - solver_->time();
-    if (remaining <= end) break;
+  long k = n;  // sub-steps left
+  for (double remaining = span; remaining > end;) {
     const double h = remaining / static_cast<double>(k);
     if (beforeSubStep) beforeSubStep(h);
     const auto rep = solver_->advance(h);
     r.iterations += static_cast<std::uint32_t>(rep.outerIterations);
     r.residual = rep.continuityResidual;
     r.momentumResidual = rep.momentumResidual;
-    // The sub-steps left: the rest of the span in steps of at most the stable step now.
-    const double rest = target - solver_->time();
-    if (rest <= end) break;
-    k = std::max(1L, static_cast<long>(std::ceil(rest / stableNow() - 1e-9)));
+    // The rest of the span in sub-steps of at most the stable step now.
+    remaining = target - solver_->time();
+    if (remaining > end)
+      k = std::max(1L, static_cast<long>(std::ceil(remaining / stableNow() - 1e-9)));
   }
   solver_->setTime(target);
 }
