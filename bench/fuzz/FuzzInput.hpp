@@ -20,7 +20,12 @@
 
 namespace armorflow::fuzz {
 
-enum Flags : std::uint8_t { kKnowsGrid = 1, kNoFiniteCheck = 2, kUnaligned = 4 };
+enum Flags : std::uint8_t {
+  kKnowsGrid = 1,
+  kNoFiniteCheck = 2,
+  kUnaligned = 4,
+  kKeepParticleFrames = 8  // decoded as the coupler decodes the DEM (ParticleFrames)
+};
 
 // The grid of the seeds: 4 x 3 x 2 cells of 0.1 m.
 inline GridSpec seedGrid() {

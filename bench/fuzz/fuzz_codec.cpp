@@ -65,12 +65,19 @@ void checkConsistent(const wire::Message& m, const wire::DecodeContext& ctx) {
       std::abort();
     if (ctx.grid && n != cells) std::abort();
   };
+  auto frames = [&](const wire::ParticleFrames& f) {
+    const wire::ParticleData p = f.toData();
+    if (p.size() != f.size() || p.porosity.size() != f.cellCount()) std::abort();
+    particles(p);
+  };
   if (const auto* a = std::get_if<wire::Advance>(&m.body)) {
     if (a->particles) particles(*a->particles);
+    if (a->particleFrames) frames(*a->particleFrames);
     if (a->forces) forces(*a->forces);
     if (a->flow) flow(*a->flow);
   } else if (const auto* r = std::get_if<wire::AdvanceReply>(&m.body)) {
     if (r->particles) particles(*r->particles);
+    if (r->particleFrames) frames(*r->particleFrames);
     if (r->forces) forces(*r->forces);
     if (r->flow) flow(*r->flow);
     if (r->probes && (r->probes->pressure.size() != r->probes->velocity.size() ||
@@ -111,6 +118,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   ctx.peer = "fuzzer";
   if (flags & fuzz::kKnowsGrid) ctx.grid = fuzz::seedGrid();
   ctx.checkFinite = !(flags & fuzz::kNoFiniteCheck);
+  ctx.keepParticleFrames = flags & fuzz::kKeepParticleFrames;
   const auto parts = fuzz::splitFrames(data + 1, size - 1);
   std::vector<std::unique_ptr<char[]>> storage;
   auto frames = toMessages(parts, flags & fuzz::kUnaligned, storage);

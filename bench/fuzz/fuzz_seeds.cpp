@@ -99,13 +99,13 @@ std::vector<std::pair<std::string, Body>> bodies() {
   b.emplace_back("time_step", TimeStep{1e-4, 1e-3, 1e-3, 10});
   b.emplace_back("ack", Ack{});
   b.emplace_back("advance_preflow",
-                 Advance{Stage::PreFlow, 0.1, 0.3, true, particles(true), {}, {}, {}, {}});
+                 Advance{Stage::PreFlow, 0.1, 0.3, true, particles(true), {}, {}, {}, {}, {}});
   b.emplace_back("advance_cfd",
-                 Advance{Stage::TwoWay, 0.2, 0.3, false, particles(false), {}, {}, {}, {}});
+                 Advance{Stage::TwoWay, 0.2, 0.3, false, particles(false), {}, {}, {}, {}, {}});
   b.emplace_back("advance_dem_forces",
-                 Advance{Stage::TwoWay, 0.2, 0.3, false, {}, forces(), {}, {}, {}});
+                 Advance{Stage::TwoWay, 0.2, 0.3, false, {}, forces(), {}, {}, {}, {}});
   b.emplace_back("advance_dem_flow",
-                 Advance{Stage::OneWay, 0.2, 0.3, true, {}, {}, flow(true), {}, {}});
+                 Advance{Stage::OneWay, 0.2, 0.3, true, {}, {}, flow(true), {}, {}, {}});
   AdvanceReply dem;
   dem.stage = Stage::TwoWay;
   dem.reachedTime = 0.2;
@@ -186,6 +186,11 @@ int main(int argc, char** argv) {
     (void)decode(frames, ctx);
     write(out / "codec" / (name + ".bin"), fuzz::joinFrames(fuzz::kKnowsGrid, parts));
     ++n;
+    if (name == "advance_reply_dem") {  // as the coupler decodes the DEM's state
+      write(out / "codec" / (name + "_kept.bin"),
+            fuzz::joinFrames(fuzz::kKnowsGrid | fuzz::kKeepParticleFrames, parts));
+      ++n;
+    }
   }
   for (const char* a : {"porosity", "solid_velocity", "particle_id", "particle_position",
                         "particle_velocity", "particle_angular_velocity", "particle_volume",

@@ -13,13 +13,16 @@
 //     buffers and received without decoding, by a plain DEALER peer).
 //  2. Packed repeated double (wire::encodePackedDoubles/decodePackedDoubles) against a raw frame
 //     (wire::encode/decode of one float64 array) for 1e6 doubles, against memcpy.
+//  2b. The coupler's forward of the DEM's state (flume grid): decoded and encoded again against
+//     kept as its checked frames and forwarded (wire::ParticleFrames), in-process.
 //  3. Empty-message latency: Heartbeat round trip over the Channel, and a raw 64 B DEALER round
 //     trip (to compare with the peer's pyzmq REQ/REP 64 B figure).
 //  Context: first-touch fill of fresh vs warm 64 MiB (page-fault cost of this kind of VM).
 //
 // usage: bench_exchange [--sizes 1000,10000,100000,1000000] [--transports tcp,ipc]
 //                       [--cpu-main 1] [--cpu-peer 0] (-1: no pinning) [--reps-scale 1]
-//                       [--malloc keep|default] [--sections memory,packed,latency,exchange]
+//                       [--malloc keep|default]
+//                       [--sections memory,packed,forward,latency,exchange]
 //                       [--json FILE]
 // --malloc keep (the default) calls mallopt(M_MMAP_MAX, 0) and mallopt(M_TRIM_THRESHOLD, 2 GiB)
 // before anything is allocated, in this process and the forked peers: freed blocks stay mapped
@@ -35,6 +38,7 @@
 #include <zmq.hpp>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -356,7 +360,7 @@ struct Options {
   int cpuMain = 1, cpuPeer = 0;
   double repsScale = 1.0;
   bool keepMemory = true;
-  std::vector<std::string> sections{"memory", "packed", "latency", "exchange"};
+  std::vector<std::string> sections{"memory", "packed", "forward", "latency", "exchange"};
   std::string json;
   bool has(const std::string& sec) const {
     return std::find(sections.begin(), sections.end(), sec) != sections.end();
@@ -444,8 +448,11 @@ int main(int argc, char** argv) try {
   std::filesystem::create_directories(tmp);
 
   // Fork every peer before this process creates a ZeroMQ context (no fork with live I/O threads).
+  // (None without a section that talks to them: a peer that never hears a request would never
+  // hear its Shutdown either.)
   std::map<std::string, Child> wirePeers, rawPeers;
-  for (const auto& t : opt.transports) {
+  const bool peers = opt.has("latency") || opt.has("exchange");
+  for (const auto& t : peers ? opt.transports : std::vector<std::string>{}) {
     const std::string w = t == "tcp" ? "tcp://127.0.0.1:*" : "ipc://" + (tmp / "wire").string();
     const std::string r = t == "tcp" ? "tcp://127.0.0.1:*" : "ipc://" + (tmp / "raw").string();
     wirePeers[t] = spawn(false, w, opt.cpuPeer);
@@ -583,11 +590,80 @@ int main(int argc, char** argv) try {
     js.put("vec3_memcpy_ms", vm.median / 1e3);
   }
 
+  // ---------------------------------------------------------------- the coupler's forward
+  // What the coupler does with the DEM's state between the DEM's reply and the CFD's request:
+  // decoded into a ParticleData and encoded again, against kept as its checked frames
+  // (DecodeContext::keepParticleFrames) and forwarded. The flume's grid (55 x 20 x 20 cells)
+  // with its 1:3 and 1:1 stones, and a grid 8x larger. Each repetition takes shared copies of
+  // the received frames (a decode that keeps them moves them out).
+  if (opt.has("forward")) {
+    struct Case {
+      const char* name;
+      std::array<int, 3> counts;
+      std::size_t stones;
+    };
+    const Case cases[] = {{"flume 1:3", {55, 20, 20}, 190},
+                          {"flume 1:1", {55, 20, 20}, 245},
+                          {"flume x8", {110, 40, 40}, 1960}};
+    std::printf(
+        "\n## The coupler's forward of the DEM's state: decode + encode of the arrays against the "
+        "frames kept\n\n| case | cells | particles | MB | copy median ms | copy p90 ms | "
+        "kept median ms | kept p90 ms | copy / kept |\n|---|---|---|---|---|---|---|---|---|\n");
+    for (const Case& c : cases) {
+      GridSpec g;
+      g.counts = c.counts;
+      g.spacing = Vec3(0.1, 0.0735, 0.065);
+      wire::AdvanceReply dem;
+      dem.stage = wire::Stage::TwoWay;
+      dem.reachedTime = 1.0;
+      dem.particles = makeParticles(c.stones, g);
+      auto received = wire::encode(wire::Message{wire::Header{}, dem});
+      auto fresh = [&] {
+        std::vector<zmq::message_t> f(received.size());
+        for (std::size_t i = 0; i < f.size(); ++i) f[i].copy(received[i]);
+        return f;
+      };
+      const int reps = std::max(51, static_cast<int>(301 * opt.repsScale));
+      std::size_t sink = 0;
+      auto forward = [&](bool keep) {
+        wire::DecodeContext dctx;
+        dctx.peer = "dem_service";
+        dctx.grid = g;
+        dctx.keepParticleFrames = keep;
+        return timeIt(reps, 5, [&] {
+          auto in = fresh();
+          wire::Message m = wire::decode(in, dctx);
+          auto& r = std::get<wire::AdvanceReply>(m.body);
+          wire::Advance toCfd{wire::Stage::TwoWay, 1.1,          1.0,          false,
+                              std::nullopt,        std::nullopt, std::nullopt, std::nullopt,
+                              std::nullopt,        std::nullopt};
+          if (keep)
+            toCfd.particleFrames = std::move(r.particleFrames);
+          else
+            toCfd.particles = std::move(r.particles);
+          const auto out = wire::encode(wire::Message{wire::Header{}, std::move(toCfd)});
+          sink += out.size();
+          clobber(out.data());
+        });
+      };
+      const Stats copy = forward(false), kept = forward(true);
+      const double mb = static_cast<double>(frameBytes(received)) / 1e6;
+      std::printf("| %s | %zu | %zu | %.2f | %.3f | %.3f | %.3f | %.3f | %.1f |\n", c.name,
+                  g.cellCount(), c.stones, mb, copy.median / 1e3, copy.p90 / 1e3, kept.median / 1e3,
+                  kept.p90 / 1e3, copy.median / kept.median);
+      const std::string key =
+          std::string("forward_") + std::to_string(g.cellCount()) + "_" + std::to_string(c.stones);
+      js.put(key + "_copy_ms", copy.median / 1e3);
+      js.put(key + "_kept_ms", kept.median / 1e3);
+      if (sink == 0) std::printf("(no frames)\n");
+    }
+  }
+
   // ---------------------------------------------------------------- exchanges
   std::vector<ExchangeRow> rows;
   std::map<std::string, std::pair<Stats, Stats>> latency;  // transport -> (heartbeat, raw 64 B)
   zmq::context_t ctx(1);
-  for (const auto& t : opt.transports) {
+  for (const auto& t : peers ? opt.transports : std::vector<std::string>{}) {
     wire::ChannelOptions co;
     co.self = wire::Role::Coupler;
     co.peerName = "bench peer (" + wirePeers[t].endpoint + ")";

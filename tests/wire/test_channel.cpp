@@ -91,8 +91,8 @@ TEST(ServiceLoop, FullSequenceAndShutdown) {
   setup.grid.counts = {2, 2, 2};
   EXPECT_EQ(link.request<SetupReply>(setup, 0, 0.0, "SetupReply").stableTimeStep, 1e-4);
   link.request<Ack>(TimeStep{1e-4, 1e-3, 1e-3, 10}, 0, 0.0, "Ack");
-  auto r = link.request<AdvanceReply>(Advance{Stage::TwoWay, 0.5, 1.0, true, {}, {}, {}, {}, {}}, 1,
-                                      0.0, "AdvanceReply");
+  auto r = link.request<AdvanceReply>(
+      Advance{Stage::TwoWay, 0.5, 1.0, true, {}, {}, {}, {}, {}, {}}, 1, 0.0, "AdvanceReply");
   EXPECT_EQ(r.reachedTime, 0.5);
   link.request<Ack>(Shutdown{"done"}, 1, 0.5, "Ack");
   svc.t.join();
@@ -108,7 +108,7 @@ TEST(ServiceLoop, OutOfOrderRequestIsAnErrorNamingExpectedAndReceived) {
   PeerLink link(ctx, peer(ep));
   link.request<HelloReply>(Hello{"test", "1", Role::Dem}, 0, 0.0, "HelloReply");
   try {
-    link.request<AdvanceReply>(Advance{Stage::TwoWay, 1, 1, false, {}, {}, {}, {}, {}}, 1, 0.0,
+    link.request<AdvanceReply>(Advance{Stage::TwoWay, 1, 1, false, {}, {}, {}, {}, {}, {}}, 1, 0.0,
                                "AdvanceReply");
     FAIL() << "expected the service to refuse";
   } catch (const Error& e) {
@@ -128,8 +128,8 @@ TEST(ServiceLoop, HeartbeatsKeepALongComputationAlive) {
   link.request<HelloReply>(Hello{"t", "1", Role::Dem}, 0, 0.0, "HelloReply");
   link.request<SetupReply>(RunSetup{}, 0, 0.0, "SetupReply");
   link.request<Ack>(TimeStep{1, 1, 1, 1}, 0, 0.0, "Ack");
-  auto r = link.request<AdvanceReply>(Advance{Stage::TwoWay, 2.0, 1, false, {}, {}, {}, {}, {}}, 1,
-                                      0.0, "AdvanceReply");
+  auto r = link.request<AdvanceReply>(Advance{Stage::TwoWay, 2.0, 1, false, {}, {}, {}, {}, {}, {}},
+                                      1, 0.0, "AdvanceReply");
   EXPECT_EQ(r.reachedTime, 2.0);
 }
 

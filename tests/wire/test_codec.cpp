@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <functional>
 
 #include "armorflow/common/Error.hpp"
 #include "armorflow/v1/coupling.pb.h"
@@ -56,8 +57,8 @@ TEST(Codec, AdvanceWithParticlesRoundTripsExactly) {
   m.header.step = 7;
   m.header.time = 1.25;
   m.header.sequence = 3;
-  m.body = Advance{Stage::TwoWay, 1.5,          1.7,          false,       particles(5),
-                   std::nullopt,  std::nullopt, std::nullopt, std::nullopt};
+  m.body = Advance{Stage::TwoWay, 1.5,          1.7,          false,        particles(5),
+                   std::nullopt,  std::nullopt, std::nullopt, std::nullopt, std::nullopt};
   DecodeContext ctx;
   ctx.grid = grid();
   const Message r = roundTrip(m, ctx);
@@ -77,18 +78,18 @@ TEST(Codec, AdvanceWithParticlesRoundTripsExactly) {
 // Advance.load_factor (proto3 optional): set travels exactly, unset stays unset (the DEM reads 1).
 TEST(Codec, AdvanceLoadFactorTravelsOnlyWhenSet) {
   Message m;
-  m.body = Advance{Stage::OneWay, 0.5,          1.0, false,       std::nullopt,
-                   std::nullopt,  std::nullopt, 0.3, std::nullopt};
+  m.body = Advance{Stage::OneWay, 0.5,          1.0, false,        std::nullopt,
+                   std::nullopt,  std::nullopt, 0.3, std::nullopt, std::nullopt};
   const Message a = roundTrip(m);
   ASSERT_TRUE(std::get<Advance>(a.body).loadFactor);
   EXPECT_EQ(*std::get<Advance>(a.body).loadFactor, 0.3);
-  m.body = Advance{Stage::OneWay, 0.5,          1.0, false,       std::nullopt,
-                   std::nullopt,  std::nullopt, 0.0, std::nullopt};
+  m.body = Advance{Stage::OneWay, 0.5,          1.0, false,        std::nullopt,
+                   std::nullopt,  std::nullopt, 0.0, std::nullopt, std::nullopt};
   const Message z = roundTrip(m);  // 0 is a value, not "absent"
   ASSERT_TRUE(std::get<Advance>(z.body).loadFactor);
   EXPECT_EQ(*std::get<Advance>(z.body).loadFactor, 0.0);
-  m.body = Advance{Stage::OneWay, 0.5,          1.0,          false,       std::nullopt,
-                   std::nullopt,  std::nullopt, std::nullopt, std::nullopt};
+  m.body = Advance{Stage::OneWay, 0.5,          1.0,          false,        std::nullopt,
+                   std::nullopt,  std::nullopt, std::nullopt, std::nullopt, std::nullopt};
   EXPECT_FALSE(std::get<Advance>(roundTrip(m).body).loadFactor);
 }
 
@@ -98,13 +99,13 @@ TEST(Codec, AdvanceWantStateTravelsOnlyWhenSet) {
   Message m;
   for (const bool want : {false, true}) {
     m.body = Advance{Stage::Settle, 0.5,          0.0,          false, std::nullopt,
-                     std::nullopt,  std::nullopt, std::nullopt, want};
+                     std::nullopt,  std::nullopt, std::nullopt, want,  std::nullopt};
     const auto w = std::get<Advance>(roundTrip(m).body).wantState;
     ASSERT_TRUE(w) << want;
     EXPECT_EQ(*w, want);
   }
-  m.body = Advance{Stage::Settle, 0.5,          0.0,          false,       std::nullopt,
-                   std::nullopt,  std::nullopt, std::nullopt, std::nullopt};
+  m.body = Advance{Stage::Settle, 0.5,          0.0,          false,        std::nullopt,
+                   std::nullopt,  std::nullopt, std::nullopt, std::nullopt, std::nullopt};
   EXPECT_FALSE(std::get<Advance>(roundTrip(m).body).wantState);
 }
 
@@ -253,8 +254,9 @@ TEST(Codec, VersionMismatchNamesBothVersions) {
 
 TEST(Codec, ShapeSizeAndFrameErrorsAreRefused) {
   Message m;
-  m.body = Advance{Stage::TwoWay, 1,           1, false, particles(3), std::nullopt, std::nullopt,
-                   std::nullopt,  std::nullopt};
+  m.body = Advance{
+      Stage::TwoWay, 1,           1, false, particles(3), std::nullopt, std::nullopt, std::nullopt,
+      std::nullopt,  std::nullopt};
   {
     auto frames = encode(m);
     frames.pop_back();  // one described frame missing
@@ -322,8 +324,9 @@ TEST(Codec, PhysicallyInvalidValuesAreRefused) {
   auto p = particles(2);
   p.porosity[0] = 1.5;
   Message m;
-  m.body = Advance{Stage::TwoWay, 1,           1, false, p, std::nullopt, std::nullopt,
-                   std::nullopt,  std::nullopt};
+  m.body =
+      Advance{Stage::TwoWay, 1,           1, false, p, std::nullopt, std::nullopt, std::nullopt,
+              std::nullopt,  std::nullopt};
   auto frames = encode(m);
   EXPECT_NE(decodeError(frames).find("expected a value in [0, 1]"), std::string::npos);
   p = particles(2);
@@ -332,12 +335,150 @@ TEST(Codec, PhysicallyInvalidValuesAreRefused) {
   frames = encode(m);
   EXPECT_NE(decodeError(frames).find("particle id 101"), std::string::npos);
   for (double bad : {-0.1, 1.5, std::nan("")}) {
-    m.body = Advance{Stage::OneWay, 1,   1,           false, std::nullopt, std::nullopt,
-                     std::nullopt,  bad, std::nullopt};
+    m.body =
+        Advance{Stage::OneWay, 1,           1, false, std::nullopt, std::nullopt, std::nullopt, bad,
+                std::nullopt,  std::nullopt};
     frames = encode(m);
     const std::string e = decodeError(frames);
     EXPECT_NE(e.find("Advance load_factor is"), std::string::npos) << bad << ": " << e;
     EXPECT_NE(e.find("expected a value in [0, 1]"), std::string::npos) << bad << ": " << e;
+  }
+}
+
+// The coupler forwards the DEM's state to the CFD in the frames it arrived in
+// (DecodeContext::keepParticleFrames): the same bytes on the wire as a decoded and re-encoded
+// state, without a copy of them.
+namespace {
+Message demReplyWith(const ParticleData& p) {
+  Message m;
+  m.header.step = 9;
+  m.header.time = 12.5;
+  m.header.sequence = 4;
+  AdvanceReply r;
+  r.stage = Stage::TwoWay;
+  r.reachedTime = 12.5;
+  r.particles = p;
+  m.body = r;
+  return m;
+}
+Message cfdRequestWith(std::optional<ParticleData> p, std::optional<ParticleFrames> f) {
+  Message m;
+  m.header.step = 10;
+  m.header.time = 12.5;
+  m.header.sequence = 7;
+  m.body = Advance{Stage::TwoWay, 12.6,         1.5,          false,        std::move(p),
+                   std::nullopt,  std::nullopt, std::nullopt, std::nullopt, std::move(f)};
+  return m;
+}
+std::string bytesOf(const zmq::message_t& f) { return std::string(f.data<char>(), f.size()); }
+}  // namespace
+
+TEST(Codec, KeptParticleFramesAreForwardedAsTheSameBytesWithoutACopy) {
+  const ParticleData p = particles(5);
+  auto received = encode(demReplyWith(p));
+  std::vector<const void*> at;
+  for (const auto& f : received) at.push_back(f.data());
+  DecodeContext keep;
+  keep.grid = grid();
+  keep.keepParticleFrames = true;
+  Message m = decode(received, keep);
+  auto& reply = std::get<AdvanceReply>(m.body);
+  ASSERT_TRUE(reply.particleFrames);
+  EXPECT_FALSE(reply.particles);
+  EXPECT_EQ(reply.particleFrames->size(), 5u);
+  EXPECT_EQ(reply.particleFrames->cellCount(), grid().cellCount());
+
+  const auto forwarded = encode(cfdRequestWith(std::nullopt, reply.particleFrames));
+  const auto reencoded = encode(cfdRequestWith(p, std::nullopt));
+  ASSERT_EQ(forwarded.size(), reencoded.size());
+  ASSERT_EQ(forwarded.size(), 10u);  // the envelope and the nine arrays
+  for (std::size_t i = 0; i < forwarded.size(); ++i)
+    EXPECT_EQ(bytesOf(forwarded[i]), bytesOf(reencoded[i])) << "frame " << i;
+  // The arrays' frames share the received buffers.
+  for (std::size_t i = 1; i < forwarded.size(); ++i)
+    EXPECT_EQ(forwarded[i].data(), at[i]) << "frame " << i;
+
+  // The CFD decodes them as ever; the arrays copied out, and made again, are the DEM's.
+  auto toCfd = encode(cfdRequestWith(std::nullopt, reply.particleFrames));
+  DecodeContext cfd;
+  cfd.grid = grid();
+  const auto a = std::get<Advance>(decode(toCfd, cfd).body);
+  ASSERT_TRUE(a.particles);
+  EXPECT_EQ(a.particles->porosity, p.porosity);
+  EXPECT_EQ(a.particles->solidVelocity, p.solidVelocity);
+  EXPECT_EQ(a.particles->id, p.id);
+  EXPECT_EQ(a.particles->position, p.position);
+  EXPECT_EQ(a.particles->angularVelocity, p.angularVelocity);
+  EXPECT_EQ(a.particles->density, p.density);
+  const ParticleData back = reply.particleFrames->toData();
+  EXPECT_EQ(back.porosity, p.porosity);
+  EXPECT_EQ(back.velocity, p.velocity);
+  EXPECT_EQ(back.volume, p.volume);
+  EXPECT_EQ(back.diameter, p.diameter);
+  const auto again = encode(cfdRequestWith(std::nullopt, ParticleFrames::fromData(back)));
+  for (std::size_t i = 0; i < again.size(); ++i)
+    EXPECT_EQ(bytesOf(again[i]), bytesOf(reencoded[i])) << "frame " << i;
+
+  try {
+    encode(cfdRequestWith(p, reply.particleFrames));
+    FAIL() << "an Advance with both particles and particle frames was encoded";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::Internal);
+    EXPECT_NE(std::string(e.what()).find("both particles and particle frames"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(Codec, KeptParticleFramesAreCheckedAsDecodedOnes) {
+  struct Bad {
+    const char* what;
+    std::function<void(ParticleData&)> spoil;
+    ExitCode code;
+    std::vector<std::string> says;
+  };
+  const std::vector<Bad> bad = {
+      {"NaN velocity",
+       [](ParticleData& p) { p.velocity[2].y() = std::nan(""); },
+       ExitCode::Numerical,
+       {"particle_velocity", "particle id 102", "t = 12.5 s"}},
+      {"infinite porosity",
+       [](ParticleData& p) { p.porosity[grid().index(2, 1, 1)] = INFINITY; },
+       ExitCode::Numerical,
+       {"'porosity'", "cell (2, 1, 1)", "t = 12.5 s"}},
+      {"porosity 1.5",
+       [](ParticleData& p) { p.porosity[3] = 1.5; },
+       ExitCode::Peer,
+       {"porosity of cell 3 is 1.5", "expected a value in [0, 1]"}},
+      {"negative volume",
+       [](ParticleData& p) { p.volume[1] = -1; },
+       ExitCode::Peer,
+       {"particle id 101 has a non-positive volume"}},
+      {"a short density array",
+       [](ParticleData& p) { p.density.pop_back(); },
+       ExitCode::Peer,
+       {"particle_density", "expected 4"}},
+  };
+  for (const auto& b : bad) {
+    ParticleData p = particles(4);
+    b.spoil(p);
+    std::string said[2];
+    for (int k = 0; k < 2; ++k) {
+      DecodeContext ctx;
+      ctx.peer = "dem_service";
+      ctx.grid = grid();
+      ctx.keepParticleFrames = k == 1;
+      auto frames = encode(demReplyWith(p));
+      try {
+        decode(frames, ctx);
+        ADD_FAILURE() << b.what << (k ? " (frames kept)" : "") << " was accepted";
+      } catch (const Error& e) {
+        EXPECT_EQ(e.code(), b.code) << b.what << ": " << e.what();
+        said[k] = e.what();
+      }
+    }
+    EXPECT_EQ(said[1], said[0]) << b.what;
+    for (const auto& s : b.says)
+      EXPECT_NE(said[1].find(s), std::string::npos) << b.what << ": " << said[1];
   }
 }
 
@@ -382,8 +523,9 @@ TEST(Codec, ShapeWhoseByteSizeWrapsAroundIsRefused) {
       << decodeError(frames);
   // The same through the row count of a particle array: 2^61 ids in an empty frame.
   Message m;
-  m.body = Advance{Stage::TwoWay, 1,           1, false, particles(2), std::nullopt, std::nullopt,
-                   std::nullopt,  std::nullopt};
+  m.body = Advance{
+      Stage::TwoWay, 1,           1, false, particles(2), std::nullopt, std::nullopt, std::nullopt,
+      std::nullopt,  std::nullopt};
   auto adv = encode(m);
   armorflow::v1::Envelope env;
   ASSERT_TRUE(env.ParseFromArray(adv[0].data(), static_cast<int>(adv[0].size())));

@@ -52,6 +52,19 @@ std::string autoEndpoint(const std::string& runDir, const std::string& name) {
   return "ipc://" + p;
 }
 
+// A carried member to its checkpoint field and back (Group::carriedFields): as they are, but
+// the DEM's state, kept as its frames in the run, is arrays in the checkpoint.
+template <class M, class F>
+void carry(const M& from, F& to) {
+  to = from;
+}
+void carry(const std::optional<ParticleFrames>& from, std::optional<ParticleData>& to) {
+  to = from ? std::optional<ParticleData>(from->toData()) : std::nullopt;
+}
+void carry(const std::optional<ParticleData>& from, std::optional<ParticleFrames>& to) {
+  to = from ? std::optional<ParticleFrames>(ParticleFrames::fromData(*from)) : std::nullopt;
+}
+
 // The largest frame accepted from a service (ZMQ_MAXMSGSIZE, fixed when the socket connects):
 // coupling.max_message_bytes, or derived from the grid and an assumed particle count (the DEM
 // reports its own only in SetupReply, and the hand-shake then compares). Launched services get
@@ -126,7 +139,7 @@ class Group {
   coupling::TimeStepChoice ts_;
   double t_ = 0;
   std::uint64_t step_ = 0;
-  std::optional<ParticleData> demState_;
+  std::optional<ParticleFrames> demState_;  // as the DEM sent it (forwarded to the CFD)
   std::optional<ForceData> forces_;
   AdvanceReply lastCfd_, lastDem_;
   double nextOutput_ = 0;
@@ -275,6 +288,8 @@ void Group::handshake() {
     (i == 0 ? demSetup_ : cfdSetup_) = *r;
   }
   dem_->setGrid(s_.grid);
+  // The DEM's state is only forwarded (to the CFD): checked, but kept in its frames.
+  dem_->channel().setKeepParticleFrames(true);
   cfd_->setGrid(s_.grid);
   if (demSetup_.particleCount == 0) log_.warning("the DEM reports no particles");
   const std::uint64_t frameNeed = expectedFrameBytes(s_.grid.cellCount(), demSetup_.particleCount);
@@ -338,10 +353,10 @@ void Group::step(Stage stage, double target, double inlet, bool newStage,
   inlet_ = inlet;
   lastStepDt_ = target - t_;
   ++step_;
-  Advance toCfd{stage,        target,       inlet,        newStage,    std::nullopt,
-                std::nullopt, std::nullopt, std::nullopt, std::nullopt};
-  Advance toDem{stage,        target,       inlet,        newStage,    std::nullopt,
-                std::nullopt, std::nullopt, std::nullopt, std::nullopt};
+  Advance toCfd{stage,        target,       inlet,        newStage,     std::nullopt,
+                std::nullopt, std::nullopt, std::nullopt, std::nullopt, std::nullopt};
+  Advance toDem{stage,        target,       inlet,        newStage,     std::nullopt,
+                std::nullopt, std::nullopt, std::nullopt, std::nullopt, std::nullopt};
   // The load ramp: the DEM applies this fraction of the frozen flow's loads in this step (the
   // value at the step's end, so the step that ends the ramp applies the full loads).
   if (stage == Stage::OneWay && s_.oneWayRamp > 0)
@@ -371,12 +386,12 @@ void Group::step(Stage stage, double target, double inlet, bool newStage,
     // The CFD's request left with the DEM's state during the last step.
   } else if (coupled || (stage == Stage::PreFlow && newStage)) {
     if (!demState_) throw Error(ExitCode::Internal, "no DEM state to send to the CFD");
-    toCfd.particles = std::move(*demState_);
+    toCfd.particleFrames = std::move(*demState_);
     demState_.reset();
   } else if (stage == Stage::PreFlow && resendHeldBed_ && demState_) {
     // Resumed within a pre-flow: the CFD's held bed is not in its checkpoint, so it gets the
-    // particles again (a copy: the DEM returns no state during the pre-flow).
-    toCfd.particles = *demState_;
+    // particles again (the frames shared: the DEM returns no state during the pre-flow).
+    toCfd.particleFrames = *demState_;
   }
   resendHeldBed_ = false;
 
@@ -384,11 +399,12 @@ void Group::step(Stage stage, double target, double inlet, bool newStage,
     auto* r = std::get_if<AdvanceReply>(&m.body);
     if (!r) throw peerError("protocol order violated by dem_service: expected AdvanceReply, received " + std::string(kindName(m.body)));
     checkClock(*dem_, r->reachedTime, target);
-    if (r->particles) {
-      if (r->particles->porosity.size() != s_.grid.cellCount())
-        throw peerError(fmt() << "dem_service sent porosity for " << r->particles->porosity.size()
+    if (r->particleFrames) {
+      if (r->particleFrames->cellCount() != s_.grid.cellCount())
+        throw peerError(fmt() << "dem_service sent porosity for " << r->particleFrames->cellCount()
                               << " cells, the grid has " << s_.grid.cellCount());
-      demState_ = std::move(r->particles);
+      demState_ = std::move(r->particleFrames);
+      r->particleFrames.reset();
     } else if (held) {
       demState_.reset();  // the DEM moved: the state before is not the DEM's any more
     }
@@ -476,8 +492,8 @@ void Group::step(Stage stage, double target, double inlet, bool newStage,
           awaitAll({dem_.get(), cfd_.get()}, [&](std::size_t i, Message& m, std::size_t pending) {
             replyAt_[i] = Clock::now();
             if (pending == 0 || !coupled || !nextTarget) return;
-            Advance next{Stage::TwoWay, *nextTarget,  inlet,        false,       std::nullopt,
-                         std::nullopt,  std::nullopt, std::nullopt, std::nullopt};
+            Advance next{Stage::TwoWay, *nextTarget,  inlet,        false,        std::nullopt,
+                         std::nullopt,  std::nullopt, std::nullopt, std::nullopt, std::nullopt};
             if (i == 1) {
               cfdReply(std::move(m));
               cfdDone = true;
@@ -492,7 +508,7 @@ void Group::step(Stage stage, double target, double inlet, bool newStage,
               demDone = true;
               if (!demState_ || !mayPipeline(target)) return;
               cfdSentParticles_ = demState_->size();
-              next.particles = std::move(*demState_);
+              next.particleFrames = std::move(*demState_);
               demState_.reset();
               cfd_->send(std::move(next), step_ + 1, target);
               cfdSentFor_ = *nextTarget;
@@ -734,7 +750,7 @@ CouplerState Group::capture() const {
   c.cfdTimeStep = ts_.cfdTimeStep;
   c.interval = ts_.interval;
   c.substeps = ts_.substeps;
-  carriedFields(*this, c, [](const auto& member, auto& field) { field = member; });
+  carriedFields(*this, c, [](const auto& member, auto& field) { carry(member, field); });
   c.flowStep = cur_.flowStep;
   c.phase = cur_.phase;
   c.phaseStart = cur_.phaseStart;
@@ -754,7 +770,7 @@ void Group::apply(const CouplerState& c) {
                       << ts_.substeps << "; checkpoint: DEM " << c.demTimeStep << " s, interval "
                       << c.interval << " s x " << c.substeps << "): the services differ from the "
                       << "interrupted run's");
-  carriedFields(*this, c, [](auto& member, const auto& field) { member = field; });
+  carriedFields(*this, c, [](auto& member, const auto& field) { carry(field, member); });
   cur_ = {static_cast<std::size_t>(c.flowStep), c.phase, c.phaseStart, static_cast<long>(c.phaseSteps)};
   if (c.monitor) monitor_.emplace(s_.preflow, *c.monitor);
   wallStart_ = Clock::now() - std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(c.wallSeconds));
@@ -838,11 +854,13 @@ RunSummary Group::run() {
       resendHeldBed_ = true;
     } else {
       // The DEM's initial state (held pre-flow request to the current time: nothing moves).
-      dem_->send(Advance{Stage::PreFlow, t_, 0.0, true, {}, {}, {}, {}, {}}, 0, t_);
+      dem_->send(Advance{Stage::PreFlow, t_, 0.0, true, {}, {}, {}, {}, {}, {}}, 0, t_);
       auto r = dem_->await<AdvanceReply>("AdvanceReply");
       checkClock(*dem_, r.reachedTime, t_);
-      if (!r.particles) throw peerError("dem_service sent no initial porosity and particle states");
-      demState_ = std::move(r.particles);
+      if (!r.particleFrames)
+        throw peerError("dem_service sent no initial porosity and particle states");
+      demState_ = std::move(r.particleFrames);
+      r.particleFrames.reset();
       lastDem_ = r;
     }
     runSchedule();

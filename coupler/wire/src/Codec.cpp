@@ -5,13 +5,24 @@
 #include <cstring>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <sstream>
+#include <utility>
 
 #include "armorflow/common/Error.hpp"
 #include "armorflow/v1/coupling.pb.h"
 
 namespace armorflow::wire {
 namespace pb = armorflow::v1;
+
+namespace detail {
+struct FrameSet {
+  std::vector<pb::ArrayRef> refs;  // as received; `frame` is set anew when encoded
+  // One per ref. Mutable: zmq_msg_copy marks a frame as shared (the bytes are never written).
+  mutable std::vector<zmq::message_t> frames;
+  std::size_t particles = 0, cells = 0;
+};
+}  // namespace detail
 
 const char* roleName(Role r) {
   switch (r) {
@@ -68,6 +79,14 @@ class Writer {
   void bytes(const std::string& name, const std::vector<std::uint8_t>& v) {
     add(name, pb::DTYPE_UINT8, v.data(), v.size(), v.size(), 1, "1", "");
   }
+  // An array as it arrived: its description and its frame, shared (no copy of the bytes).
+  void forward(const pb::ArrayRef& ref, zmq::message_t& frame) {
+    pb::ArrayRef* a = env_.add_arrays();
+    *a = ref;
+    a->set_frame(static_cast<std::uint32_t>(frames_.size()));
+    frames_.emplace_back();
+    frames_.back().copy(frame);
+  }
   std::vector<zmq::message_t> finish() {
     std::string s;
     env_.SerializeToString(&s);
@@ -101,6 +120,12 @@ void putGrid(const GridSpec& g, pb::Grid* out) {
   }
 }
 
+// The arrays of a ParticleData, in the order writeParticles writes them.
+constexpr const char* kParticleArrays[] = {
+    "porosity",          "solid_velocity",    "particle_id",
+    "particle_position", "particle_velocity", "particle_angular_velocity",
+    "particle_volume",   "particle_diameter", "particle_density"};
+
 void writeParticles(Writer& w, const ParticleData& p) {
   w.scalars("porosity", p.porosity, "1", "cell");
   w.vec3("solid_velocity", p.solidVelocity, "m/s", "cell");
@@ -111,6 +136,10 @@ void writeParticles(Writer& w, const ParticleData& p) {
   w.scalars("particle_volume", p.volume, "m^3", "particle");
   w.scalars("particle_diameter", p.diameter, "m", "particle");
   w.scalars("particle_density", p.density, "kg/m^3", "particle");
+}
+void forwardParticles(Writer& w, const ParticleFrames& p) {
+  const detail::FrameSet& fs = p.frameSet();
+  for (std::size_t i = 0; i < fs.refs.size(); ++i) w.forward(fs.refs[i], fs.frames[i]);
 }
 void writeForces(Writer& w, const ForceData& f) {
   w.ids("force_id", f.id, "particle");
@@ -226,6 +255,12 @@ class Reader {
     return a->shape(0);
   }
   std::size_t cells() const { return ctx_.grid ? ctx_.grid->cellCount() : std::string::npos; }
+  // Moves an array's frame out of the message, with its description (after its checks).
+  std::pair<pb::ArrayRef, zmq::message_t> take(const std::string& name) {
+    const pb::ArrayRef* a = find(name);
+    if (!a) fail("required array '" + name + "' is missing");
+    return {*a, std::move(frames_[a->frame()])};
+  }
 
  private:
   const pb::ArrayRef* need(const std::string& name, pb::DType t, std::size_t cols,
@@ -293,31 +328,75 @@ class Reader {
   mutable std::vector<std::vector<double>> aligned_;  // copies of unaligned frames (rare)
 };
 
-ParticleData readParticles(Reader& r) {
-  ParticleData p;
-  p.porosity = r.doubles("porosity", 1, r.cells(), true);
-  p.solidVelocity = r.vec3("solid_velocity", p.porosity.size(), true);
-  p.id = r.ids("particle_id", std::string::npos);
-  r.particleIds_ = &p.id;
-  const std::size_t n = p.id.size();
-  p.position = r.vec3("particle_position", n);
-  p.velocity = r.vec3("particle_velocity", n);
-  p.angularVelocity = r.vec3("particle_angular_velocity", n);
-  p.volume = r.doubles("particle_volume", 1, n);
-  p.diameter = r.doubles("particle_diameter", 1, n);
-  p.density = r.doubles("particle_density", 1, n);
+// A ParticleData's arrays checked on their frames: shapes against the grid and each other,
+// NaN/Inf (naming the cell or particle), positive volume, diameter and density, porosity in
+// [0, 1]. Pointers into the frames (or aligned copies), valid while the Reader is.
+struct ParticleArrays {
+  std::size_t cells = 0;
+  std::vector<std::uint64_t> id;
+  const double *porosity, *solidVelocity, *position, *velocity, *angularVelocity, *volume,
+      *diameter, *density;
+};
+ParticleArrays checkParticles(Reader& r) {
+  ParticleArrays a{};
+  a.porosity = r.checkedDoubles("porosity", 1, r.cells(), true);
+  a.cells = r.rowsOf("porosity");
+  a.solidVelocity = r.checkedDoubles("solid_velocity", 3, a.cells, true);
+  a.id = r.ids("particle_id", std::string::npos);
+  r.particleIds_ = &a.id;
+  const std::size_t n = a.id.size();
+  a.position = r.checkedDoubles("particle_position", 3, n, false);
+  a.velocity = r.checkedDoubles("particle_velocity", 3, n, false);
+  a.angularVelocity = r.checkedDoubles("particle_angular_velocity", 3, n, false);
+  a.volume = r.checkedDoubles("particle_volume", 1, n, false);
+  a.diameter = r.checkedDoubles("particle_diameter", 1, n, false);
+  a.density = r.checkedDoubles("particle_density", 1, n, false);
   r.particleIds_ = nullptr;
   for (std::size_t i = 0; i < n; ++i) {
-    if (!(p.volume[i] > 0) || !(p.diameter[i] > 0) || !(p.density[i] > 0))
-      r.fail("particle id " + std::to_string(p.id[i]) +
+    if (!(a.volume[i] > 0) || !(a.diameter[i] > 0) || !(a.density[i] > 0))
+      r.fail("particle id " + std::to_string(a.id[i]) +
              " has a non-positive volume, diameter or density");
   }
-  for (std::size_t c = 0; c < p.porosity.size(); ++c) {
-    if (p.porosity[c] < 0.0 || p.porosity[c] > 1.0 + 1e-12)
-      r.fail("porosity of cell " + std::to_string(c) + " is " + std::to_string(p.porosity[c]) +
+  for (std::size_t c = 0; c < a.cells; ++c) {
+    if (a.porosity[c] < 0.0 || a.porosity[c] > 1.0 + 1e-12)
+      r.fail("porosity of cell " + std::to_string(c) + " is " + std::to_string(a.porosity[c]) +
              ", expected a value in [0, 1]");
   }
+  return a;
+}
+std::vector<Vec3> toVec3(const double* p, std::size_t n) {
+  std::vector<Vec3> v;
+  v.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) v.emplace_back(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+  return v;
+}
+ParticleData readParticles(Reader& r) {
+  ParticleArrays a = checkParticles(r);
+  const std::size_t n = a.id.size();
+  ParticleData p;
+  p.porosity.assign(a.porosity, a.porosity + a.cells);
+  p.solidVelocity = toVec3(a.solidVelocity, a.cells);
+  p.id = std::move(a.id);
+  p.position = toVec3(a.position, n);
+  p.velocity = toVec3(a.velocity, n);
+  p.angularVelocity = toVec3(a.angularVelocity, n);
+  p.volume.assign(a.volume, a.volume + n);
+  p.diameter.assign(a.diameter, a.diameter + n);
+  p.density.assign(a.density, a.density + n);
   return p;
+}
+// The same checks, and the frames kept as they are (DecodeContext::keepParticleFrames).
+ParticleFrames keepParticles(Reader& r) {
+  const ParticleArrays a = checkParticles(r);
+  auto fs = std::make_shared<detail::FrameSet>();
+  fs->particles = a.id.size();
+  fs->cells = a.cells;
+  for (const char* name : kParticleArrays) {
+    auto [ref, frame] = r.take(name);
+    fs->refs.push_back(std::move(ref));
+    fs->frames.push_back(std::move(frame));
+  }
+  return ParticleFrames(std::move(fs));
 }
 ForceData readForces(Reader& r) {
   ForceData f;
@@ -434,7 +513,11 @@ std::vector<zmq::message_t> encode(const Message& m) {
           x->set_new_stage(b.newStage);
           if (b.loadFactor) x->set_load_factor(*b.loadFactor);
           if (b.wantState) x->set_want_state(*b.wantState);
+          if (b.particles && b.particleFrames)
+            throw Error(ExitCode::Internal,
+                        "an Advance carries both particles and particle frames");
           if (b.particles) writeParticles(w, *b.particles);
+          if (b.particleFrames) forwardParticles(w, *b.particleFrames);
           if (b.forces) writeForces(w, *b.forces);
           if (b.flow) writeFlow(w, *b.flow);
         } else if constexpr (std::is_same_v<T, AdvanceReply>) {
@@ -449,7 +532,11 @@ std::vector<zmq::message_t> encode(const Message& m) {
           x->set_kinetic_energy(b.kineticEnergy);
           x->set_compute_seconds(b.computeSeconds);
           if (b.momentumResidual) x->set_momentum_residual(*b.momentumResidual);
+          if (b.particles && b.particleFrames)
+            throw Error(ExitCode::Internal,
+                        "an AdvanceReply carries both particles and particle frames");
           if (b.particles) writeParticles(w, *b.particles);
+          if (b.particleFrames) forwardParticles(w, *b.particleFrames);
           if (b.forces) writeForces(w, *b.forces);
           if (b.flow) writeFlow(w, *b.flow);
           if (b.probes) writeProbes(w, *b.probes);
@@ -601,7 +688,10 @@ Message decode(std::vector<zmq::message_t>& frames, const DecodeContext& ctx) {
         b.loadFactor = x.load_factor();
       }
       if (x.has_want_state()) b.wantState = x.want_state();
-      if (r.has("porosity")) b.particles = readParticles(r);
+      if (r.has("porosity") && ctx.keepParticleFrames)
+        b.particleFrames = keepParticles(r);
+      else if (r.has("porosity"))
+        b.particles = readParticles(r);
       if (r.has("force_id")) b.forces = readForces(r);
       if (r.has("flow_velocity")) b.flow = readFlow(r);
       m.body = std::move(b);
@@ -622,7 +712,10 @@ Message decode(std::vector<zmq::message_t>& frames, const DecodeContext& ctx) {
       b.computeSeconds = x.compute_seconds();
       if (x.has_momentum_residual()) b.momentumResidual = x.momentum_residual();
       // The arrays first: a non-finite state is then reported naming its particle or cell.
-      if (r.has("porosity")) b.particles = readParticles(r);
+      if (r.has("porosity") && ctx.keepParticleFrames)
+        b.particleFrames = keepParticles(r);
+      else if (r.has("porosity"))
+        b.particles = readParticles(r);
       if (!std::isfinite(b.residual) || !std::isfinite(b.maxVelocity) ||
           !std::isfinite(b.kineticEnergy) || !std::isfinite(b.momentumResidual.value_or(0.0)))
         throw numericalError("non-finite residual, velocity or kinetic energy reported by " +
@@ -691,6 +784,37 @@ Message decode(std::vector<zmq::message_t>& frames, const DecodeContext& ctx) {
                       std::to_string(static_cast<int>(env.body_case())));
   }
   return m;
+}
+
+// ---------------------------------------------------------------- ParticleFrames
+ParticleFrames::ParticleFrames(std::shared_ptr<const detail::FrameSet> frames)
+    : frames_(std::move(frames)) {
+  if (!frames_) throw Error(ExitCode::Internal, "ParticleFrames made without frames");
+}
+std::size_t ParticleFrames::size() const { return frames_->particles; }
+std::size_t ParticleFrames::cellCount() const { return frames_->cells; }
+
+ParticleData ParticleFrames::toData() const {
+  pb::Envelope env;
+  Writer w(env);
+  forwardParticles(w, *this);
+  auto frames = w.finish();
+  DecodeContext ctx;  // a copy: the frames were checked when they arrived
+  ctx.peer = "forwarded particle frames";
+  ctx.checkFinite = false;
+  Reader r(env, frames, ctx, 0.0);
+  return readParticles(r);
+}
+
+ParticleFrames ParticleFrames::fromData(const ParticleData& p) {
+  pb::Envelope env;
+  Writer w(env);
+  writeParticles(w, p);
+  auto frames = w.finish();
+  DecodeContext ctx;
+  ctx.peer = "a saved particle state";
+  Reader r(env, frames, ctx, 0.0);
+  return keepParticles(r);
 }
 
 std::string encodePackedDoubles(const std::vector<double>& values) {

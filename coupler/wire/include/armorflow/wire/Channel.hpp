@@ -50,6 +50,8 @@ class Channel {
   bool handshakeSucceeded() const { return monitor_->handshakeSucceeded(); }
   const CurveOptions& curve() const { return opt_.curve; }
   void setGrid(const GridSpec& g) { ctx_.grid = g; }
+  // Decode porosity and particle arrays as ParticleFrames (DecodeContext::keepParticleFrames).
+  void setKeepParticleFrames(bool keep) { ctx_.keepParticleFrames = keep; }
   // Reset the expected incoming sequence (a new coupler connected to a waiting service).
   void resetSequence() { lastIn_ = 0; }
   const std::string& endpoint() const { return endpoint_; }

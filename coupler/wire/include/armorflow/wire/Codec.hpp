@@ -20,6 +20,10 @@ struct DecodeContext {
                                         // a NaN is reported with its cell (i, j, k)
   std::size_t maxFrames = 64;
   bool checkFinite = true;
+  // Porosity and particle arrays (Advance, AdvanceReply) go to `particleFrames`, checked but
+  // not copied: their frames are moved out of the decoded message's (the coupler, which only
+  // forwards the DEM's state, sets it for the DEM's channel).
+  bool keepParticleFrames = false;
 };
 
 std::vector<zmq::message_t> encode(const Message& m);

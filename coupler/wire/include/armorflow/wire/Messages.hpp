@@ -2,6 +2,7 @@
 // Plain C++ forms of the protocol messages (proto/armorflow/v1/coupling.proto). Services and the
 // coupler work with these; protobuf stays inside the codec. Units SI as in the .proto file.
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <variant>
@@ -37,6 +38,27 @@ struct ParticleData {
   std::vector<Vec3> position, velocity, angularVelocity;
   std::vector<double> volume, diameter, density;
   std::size_t size() const { return id.size(); }
+};
+
+namespace detail {
+struct FrameSet;  // Codec.cpp: the arrays' descriptions and their ZeroMQ frames
+}
+// A ParticleData as the frames it arrived in, checked as a decoded ParticleData is (shapes,
+// NaN/Inf naming the cell or particle, porosity in [0, 1], positive volume, diameter and
+// density) but not copied out: the coupler forwards the DEM's state to the CFD in these frames
+// (DecodeContext::keepParticleFrames), and the CFD receives the very bytes the DEM sent.
+// Immutable; a copy shares the frames (ZeroMQ's reference-counted buffers).
+class ParticleFrames {
+ public:
+  explicit ParticleFrames(std::shared_ptr<const detail::FrameSet> frames);
+  std::size_t size() const;                               // particles (rows of particle_id)
+  std::size_t cellCount() const;                          // rows of porosity
+  ParticleData toData() const;                            // a copy of the arrays (for a checkpoint)
+  static ParticleFrames fromData(const ParticleData& p);  // (from a checkpoint)
+  const detail::FrameSet& frameSet() const { return *frames_; }
+
+ private:
+  std::shared_ptr<const detail::FrameSet> frames_;
 };
 
 // Per-particle fluid force with its parts, CFD -> DEM (N; torque N m about the centre of mass).
@@ -109,6 +131,9 @@ struct Advance {
   std::optional<double> loadFactor;       // to the DEM, one-way: loads x this (absent = 1)
   // To the DEM, one-way and settle: whether its reply carries its state (absent = true).
   std::optional<bool> wantState;
+  // To the CFD instead of `particles`: the DEM's state forwarded in its own frames (the same
+  // bytes on the wire as `particles`; both set is an internal error).
+  std::optional<ParticleFrames> particleFrames;
 };
 struct AdvanceReply {
   Stage stage = Stage::Unspecified;
@@ -122,6 +147,9 @@ struct AdvanceReply {
   std::optional<ForceData> forces;        // from the CFD (two-way)
   std::optional<FlowFieldData> flow;      // from the CFD at the end of pre-flow (for one-way)
   std::optional<ProbeData> probes;        // from the CFD
+  // From the DEM, decoded with DecodeContext::keepParticleFrames: its state kept in its frames
+  // (then `particles` stays empty).
+  std::optional<ParticleFrames> particleFrames;
 };
 struct OutputRequest {
   std::uint64_t index = 0;
