@@ -230,13 +230,16 @@ TEST(CoupledRun, ExchangeIsTheWallBeyondTheSolversComputeOnTheCriticalPath) {
         "print(int(np.sum(e[1:] + path > dw + 1e-6)), int(serial.sum()),\n"
         "      abs(e.sum() - float(st['exchange_seconds'])) / max(e.sum(), 1e-9),\n"
         "      abs(a.sum() - float(st['dem_compute_seconds'])) / a.sum(),\n"
-        "      abs(b.sum() - float(st['cfd_compute_seconds'])) / b.sum(), len(e))\n",
+        "      abs(b.sum() - float(st['cfd_compute_seconds'])) / b.sum(), len(e),\n"
+        // the codec's CPU time is part of its wall (6 digits each)
+        "      int(0 < float(st['coupler_codec_cpu_seconds']) <= "
+        "float(st['coupler_codec_seconds']) * (1 + 1e-5)))\n",
         {dir + "/run", scheme});
     ASSERT_EQ(c.code, 0) << c.err;
     std::istringstream out(c.out);
-    int overrun = -1, serial = -1, rows = 0;
+    int overrun = -1, serial = -1, rows = 0, codecCpuWithinWall = 0;
     double exch = 1, dem = 1, cfd = 1;
-    out >> overrun >> serial >> exch >> dem >> cfd >> rows;
+    out >> overrun >> serial >> exch >> dem >> cfd >> rows >> codecCpuWithinWall;
     ASSERT_FALSE(out.fail()) << c.out;
     EXPECT_EQ(overrun, 0) << "steps whose exchange + critical-path compute exceed their wall";
     if (scheme == "staggered") {
@@ -247,6 +250,8 @@ TEST(CoupledRun, ExchangeIsTheWallBeyondTheSolversComputeOnTheCriticalPath) {
     EXPECT_LT(exch, 1e-5);
     EXPECT_LT(dem, 1e-5);
     EXPECT_LT(cfd, 1e-5);
+    EXPECT_EQ(codecCpuWithinWall, 1)
+        << "coupler_codec_cpu_seconds not in (0, coupler_codec_seconds]";
   }
 }
 

@@ -893,6 +893,8 @@ RunSummary Group::run() {
   }
   sum.wallSeconds = since(wallStart_);
   const double exch = (dem_ ? dem_->codecSeconds() : 0) + (cfd_ ? cfd_->codecSeconds() : 0);
+  const double exchCpu =
+      (dem_ ? dem_->codecCpuSeconds() : 0) + (cfd_ ? cfd_->codecCpuSeconds() : 0);
   // Exchange = time in the coupled steps beyond the solvers' compute on the critical path
   // (encode, transfer, decode on both sides, latency), measured from the coupler's side.
   sum.exchangeSeconds = exchange_;
@@ -906,8 +908,8 @@ RunSummary Group::run() {
      << "\nwall_seconds: " << sum.wallSeconds << "\ndem_seconds: " << demSeconds_
      << "\ncfd_seconds: " << cfdSeconds_ << "\ndem_compute_seconds: " << demCompute_
      << "\ncfd_compute_seconds: " << cfdCompute_ << "\ncoupler_codec_seconds: " << exch
-     << "\nexchange_seconds: " << sum.exchangeSeconds << "\ncoupling_steps: " << step_
-     << "\ndem_requests_sent_ahead: " << demSentAhead_
+     << "\ncoupler_codec_cpu_seconds: " << exchCpu << "\nexchange_seconds: " << sum.exchangeSeconds
+     << "\ncoupling_steps: " << step_ << "\ndem_requests_sent_ahead: " << demSentAhead_
      << "\ncfd_requests_sent_ahead: " << cfdSentAhead_
      << "\nsimulated_seconds: " << sum.simulatedTime;
   if (out_) {

@@ -1,5 +1,7 @@
 #include "armorflow/wire/Channel.hpp"
 
+#include <time.h>
+
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -7,6 +9,16 @@
 #include "armorflow/common/Error.hpp"
 
 namespace armorflow::wire {
+
+namespace {
+// CPU time of the calling thread, s: the codec's own work, against its wall time (which also
+// holds the waits for a core while the solvers compute on a busy machine).
+double threadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+}  // namespace
 
 Channel::Channel(zmq::context_t& ctx, const std::string& endpoint, Mode mode, ChannelOptions opt)
     : endpoint_(endpoint), opt_(std::move(opt)), socket_(ctx, zmq::socket_type::dealer) {
@@ -50,6 +62,7 @@ bool Channel::everConnected() { return monitor_->everConnected(); }
 
 void Channel::send(Message m) {
   const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = threadCpuSeconds();
   m.header.protocolVersion = m.header.protocolVersion == 0 ? kProtocolVersion : m.header.protocolVersion;
   m.header.sender = opt_.self;
   m.header.sequence = ++seqOut_;
@@ -60,6 +73,7 @@ void Channel::send(Message m) {
       throw peerError("cannot send to " + opt_.peerName + " at " + endpoint_);
   }
   codecSeconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  codecCpuSeconds_ += threadCpuSeconds() - c0;
 }
 
 std::optional<Message> Channel::receive(std::chrono::milliseconds timeout) {
@@ -72,6 +86,7 @@ std::optional<Message> Channel::receive(std::chrono::milliseconds timeout) {
   }
   if (!(item.revents & ZMQ_POLLIN)) return std::nullopt;
   const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = threadCpuSeconds();
   std::vector<zmq::message_t> frames;
   while (true) {
     zmq::message_t f;
@@ -95,6 +110,7 @@ std::optional<Message> Channel::receive(std::chrono::milliseconds timeout) {
                     std::to_string(m.header.sequence) + " (" + kindName(m.body) + ")");
   lastIn_ = m.header.sequence;
   codecSeconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  codecCpuSeconds_ += threadCpuSeconds() - c0;
   return m;
 }
 

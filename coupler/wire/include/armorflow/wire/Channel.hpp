@@ -57,6 +57,8 @@ class Channel {
   const std::string& endpoint() const { return endpoint_; }
   // Wall time spent encoding+sending and receiving+decoding (not waiting), s.
   double codecSeconds() const { return codecSeconds_; }
+  // The same spans' CPU time of the calling thread, s (the rest of the wall: waiting for a core).
+  double codecCpuSeconds() const { return codecCpuSeconds_; }
   const std::string& peerName() const { return ctx_.peer; }
   zmq::socket_t& socket() { return socket_; }
 
@@ -68,6 +70,7 @@ class Channel {
   DecodeContext ctx_;
   std::uint64_t seqOut_ = 0, lastIn_ = 0;
   double codecSeconds_ = 0;
+  double codecCpuSeconds_ = 0;
 };
 
 

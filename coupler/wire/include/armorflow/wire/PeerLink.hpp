@@ -64,6 +64,7 @@ class PeerLink {
   void setGrid(const GridSpec& g) { channel_.setGrid(g); }
   // Seconds spent encoding, sending, receiving and decoding on the coupler's side.
   double codecSeconds() const { return channel_.codecSeconds(); }
+  double codecCpuSeconds() const { return channel_.codecCpuSeconds(); }
 
  private:
   Message awaitAny();
