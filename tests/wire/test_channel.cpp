@@ -2,9 +2,11 @@
 // temporary folder; no child processes).
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <thread>
+#include <vector>
 
 #include "TempDir.hpp"
 #include "armorflow/common/Error.hpp"
@@ -27,15 +29,23 @@ std::string endpoint(const char* tag) {
 class FakeSolver : public SolverHandler {
  public:
   std::chrono::milliseconds advanceDelay{0};
-  HelloReply hello(const Hello&) override { return {"fake", "1", Role::Dem, {"two_way"}}; }
+  std::atomic<bool> advanceFails{false};    // throws a numerical Error after the delay
+  std::vector<std::thread::id> computedOn;  // the thread of every request
+  HelloReply hello(const Hello&) override {
+    computedOn.push_back(std::this_thread::get_id());
+    return {"fake", "1", Role::Dem, {"two_way"}};
+  }
   SetupReply setup(const RunSetup&) override {
+    computedOn.push_back(std::this_thread::get_id());
     SetupReply r;
     r.stableTimeStep = 1e-4;
     return r;
   }
-  void timeStep(const TimeStep&) override {}
+  void timeStep(const TimeStep&) override { computedOn.push_back(std::this_thread::get_id()); }
   AdvanceReply advance(const Advance& a, const Header&) override {
+    computedOn.push_back(std::this_thread::get_id());
     std::this_thread::sleep_for(advanceDelay);
+    if (advanceFails) throw Error(ExitCode::Numerical, "fake solver: NaN in body 7 at t = 0.25 s");
     AdvanceReply r;
     r.stage = a.stage;
     r.reachedTime = a.targetTime;
@@ -50,13 +60,15 @@ struct ServiceThread {
   std::atomic<bool> stop{false};
   std::thread t;
   int rc = -1;
-  ServiceThread(const std::string& ep, FakeSolver& solver) {
-    t = std::thread([&, ep] {
+  ServiceThread(const std::string& ep, FakeSolver& solver,
+                std::chrono::milliseconds heartbeatInterval = 50ms) {
+    t = std::thread([&, ep, heartbeatInterval] {
+      id = std::this_thread::get_id();
       ServiceOptions o;
       o.endpoint = ep;
       o.role = Role::Dem;
       o.name = "fake_service";
-      o.heartbeatInterval = 50ms;
+      o.heartbeatInterval = heartbeatInterval;  // the service's own, until RunSetup
       o.idleTimeout = 5000ms;
       o.stop = &stop;
       rc = runService(o, solver);
@@ -66,7 +78,15 @@ struct ServiceThread {
     stop = true;
     t.join();
   }
+  std::thread::id id;  // the thread runService ran on (read after a reply: set before it binds)
 };
+
+// The coupler's RunSetup with its heartbeat interval (s), which the service adopts.
+RunSetup setupBeatingEvery(double seconds) {
+  RunSetup s;
+  s.heartbeatInterval = seconds;
+  return s;
+}
 
 PeerOptions peer(const std::string& ep, std::chrono::milliseconds hb = 1000ms) {
   PeerOptions p;
@@ -126,11 +146,86 @@ TEST(ServiceLoop, HeartbeatsKeepALongComputationAlive) {
   zmq::context_t ctx(1);
   PeerLink link(ctx, peer(ep, 600ms));
   link.request<HelloReply>(Hello{"t", "1", Role::Dem}, 0, 0.0, "HelloReply");
-  link.request<SetupReply>(RunSetup{}, 0, 0.0, "SetupReply");
+  link.request<SetupReply>(setupBeatingEvery(0.05), 0, 0.0, "SetupReply");
   link.request<Ack>(TimeStep{1, 1, 1, 1}, 0, 0.0, "Ack");
   auto r = link.request<AdvanceReply>(Advance{Stage::TwoWay, 2.0, 1, false, {}, {}, {}, {}, {}, {}},
                                       1, 0.0, "AdvanceReply");
   EXPECT_EQ(r.reachedTime, 2.0);
+}
+
+// The service beats at the interval the coupler's RunSetup gives, not at its own.
+TEST(ServiceLoop, HeartbeatsFollowTheIntervalOfTheCouplersRunSetup) {
+  FakeSolver solver;
+  solver.advanceDelay = 900ms;
+  const auto ep = endpoint("hbset");
+  // The service's own interval is longer than the coupler's heartbeat timeout below.
+  ServiceThread svc(ep, solver, 2000ms);
+  zmq::context_t ctx(1);
+  PeerLink link(ctx, peer(ep, 400ms));
+  link.request<HelloReply>(Hello{"t", "1", Role::Dem}, 0, 0.0, "HelloReply");
+  link.request<SetupReply>(setupBeatingEvery(0.05), 0, 0.0, "SetupReply");
+  link.request<Ack>(TimeStep{1, 1, 1, 1}, 0, 0.0, "Ack");
+  EXPECT_EQ(
+      link.request<AdvanceReply>(Advance{Stage::TwoWay, 2.0, 1, false, {}, {}, {}, {}, {}, {}}, 1,
+                                 0.0, "AdvanceReply")
+          .reachedTime,
+      2.0);
+}
+
+// The solver computes on the thread that runs the service (no hand-off to a worker and back on
+// the request's path), every request on the same one (OpenMP keeps its team per thread).
+TEST(ServiceLoop, EveryRequestIsComputedOnTheThreadThatRunsTheService) {
+  FakeSolver solver;
+  solver.advanceDelay = 120ms;  // heartbeats (every 50 ms) go out meanwhile from their own thread
+  const auto ep = endpoint("thread");
+  ServiceThread svc(ep, solver);
+  zmq::context_t ctx(1);
+  PeerLink link(ctx, peer(ep, 1000ms));
+  link.request<HelloReply>(Hello{"t", "1", Role::Dem}, 0, 0.0, "HelloReply");
+  link.request<SetupReply>(setupBeatingEvery(0.05), 0, 0.0, "SetupReply");
+  link.request<Ack>(TimeStep{1, 1, 1, 1}, 0, 0.0, "Ack");
+  for (int i = 1; i <= 3; ++i)
+    EXPECT_EQ(link.request<AdvanceReply>(
+                      Advance{Stage::TwoWay, 1.0 * i, 1, false, {}, {}, {}, {}, {}, {}}, i, 0.0,
+                      "AdvanceReply")
+                  .reachedTime,
+              1.0 * i);
+  link.request<Ack>(Shutdown{"done"}, 4, 3.0, "Ack");
+  svc.t.join();
+  svc.t = std::thread([] {});
+  EXPECT_EQ(svc.rc, 0);
+  ASSERT_EQ(solver.computedOn.size(), 6u);
+  for (const auto& id : solver.computedOn) EXPECT_EQ(id, svc.id);
+}
+
+// A solver's error thrown while heartbeats are going out comes back as an Error message with its
+// code and text, and the service answers the next request.
+TEST(ServiceLoop, ASolverErrorDuringHeartbeatsComesBackNamedAndTheServiceGoesOn) {
+  FakeSolver solver;
+  solver.advanceDelay = 180ms;
+  solver.advanceFails = true;
+  const auto ep = endpoint("fail");
+  ServiceThread svc(ep, solver);
+  zmq::context_t ctx(1);
+  PeerLink link(ctx, peer(ep, 1000ms));
+  link.request<HelloReply>(Hello{"t", "1", Role::Dem}, 0, 0.0, "HelloReply");
+  link.request<SetupReply>(setupBeatingEvery(0.05), 0, 0.0, "SetupReply");
+  link.request<Ack>(TimeStep{1, 1, 1, 1}, 0, 0.0, "Ack");
+  try {
+    link.request<AdvanceReply>(Advance{Stage::TwoWay, 0.5, 1, false, {}, {}, {}, {}, {}, {}}, 1,
+                               0.0, "AdvanceReply");
+    FAIL() << "expected the solver's error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::Numerical);
+    const std::string m = e.what();
+    EXPECT_NE(m.find("fake solver: NaN in body 7 at t = 0.25 s"), std::string::npos) << m;
+  }
+  solver.advanceFails = false;
+  EXPECT_EQ(
+      link.request<AdvanceReply>(Advance{Stage::TwoWay, 0.5, 1, false, {}, {}, {}, {}, {}, {}}, 2,
+                                 0.0, "AdvanceReply")
+          .reachedTime,
+      0.5);
 }
 
 TEST(PeerLink, SilentPeerIsDeclaredHungWithinTheTimeout) {

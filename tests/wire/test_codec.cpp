@@ -343,6 +343,17 @@ TEST(Codec, PhysicallyInvalidValuesAreRefused) {
     EXPECT_NE(e.find("Advance load_factor is"), std::string::npos) << bad << ": " << e;
     EXPECT_NE(e.find("expected a value in [0, 1]"), std::string::npos) << bad << ": " << e;
   }
+  for (double bad : {-0.25, std::nan(""), HUGE_VAL}) {
+    RunSetup setup;
+    setup.heartbeatInterval = bad;
+    m.body = setup;
+    frames = encode(m);
+    const std::string e = decodeError(frames);
+    EXPECT_NE(e.find("RunSetup heartbeat_interval is"), std::string::npos) << bad << ": " << e;
+    EXPECT_NE(e.find("expected a value in [0, 3600] (0: the service keeps its own)"),
+              std::string::npos)
+        << bad << ": " << e;
+  }
 }
 
 // The coupler forwards the DEM's state to the CFD in the frames it arrived in

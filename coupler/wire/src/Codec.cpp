@@ -637,6 +637,9 @@ Message decode(std::vector<zmq::message_t>& frames, const DecodeContext& ctx) {
       b.fluidViscosity = x.fluid_viscosity();
       b.runId = x.run_id();
       b.heartbeatInterval = x.heartbeat_interval();
+      if (!(b.heartbeatInterval >= 0.0 && b.heartbeatInterval <= 3600.0))
+        r.fail("RunSetup heartbeat_interval is " + std::to_string(b.heartbeatInterval) +
+               " s, expected a value in [0, 3600] (0: the service keeps its own)");
       if (!(b.fluidDensity > 0) || !(b.fluidViscosity > 0))
         r.fail("fluid density and viscosity must be positive");
       m.body = b;

@@ -1,10 +1,12 @@
 #include "armorflow/wire/ServiceLoop.hpp"
 
+#include <algorithm>
 #include <condition_variable>
-#include <functional>
-#include <future>
+#include <exception>
 #include <mutex>
+#include <optional>
 #include <thread>
+#include <utility>
 
 #include "armorflow/common/Endpoint.hpp"
 #include "armorflow/common/Error.hpp"
@@ -28,15 +30,24 @@ const char* serviceStateName(ServiceState s) {
 
 namespace {
 
-// One thread computes every request while the service loop keeps the heartbeats going. A thread
-// per request (std::async) paid its start-up in every coupling step, and OpenMP keeps its thread
-// team per calling thread, so a multi-threaded solver also built a new team each step.
-class RequestWorker {
+// The request is computed on the thread that owns the socket, and a second thread sends the
+// heartbeats meanwhile. A worker thread computing while this thread waited for it (as before)
+// cost two thread wake-ups per request, the submit and the reply, on the coupling step's critical
+// path: 20-80 us each on a VM whose idle core halts (a wake-up is an IPI through the hypervisor).
+// One thread for every request also keeps OpenMP's thread team (it lives per calling thread). The
+// socket changes hands only under the mutex (libzmq allows a socket to move between threads with a
+// full memory barrier): the heartbeat thread sends only between begin() and end(), while the
+// computing thread leaves the socket alone.
+class Heartbeats {
  public:
-  RequestWorker() : thread_([this] { loop(); }) {}
-  RequestWorker(const RequestWorker&) = delete;
-  RequestWorker& operator=(const RequestWorker&) = delete;
-  ~RequestWorker() {
+  Heartbeats(Channel& ch, std::chrono::milliseconds interval)
+      : ch_(ch),
+        interval_(std::max(interval, std::chrono::milliseconds(1))),
+        idleTick_(std::max(interval_ / 4, std::chrono::milliseconds(1))),
+        thread_([this] { loop(); }) {}
+  Heartbeats(const Heartbeats&) = delete;
+  Heartbeats& operator=(const Heartbeats&) = delete;
+  ~Heartbeats() {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       quit_ = true;
@@ -44,35 +55,86 @@ class RequestWorker {
     wake_.notify_one();
     thread_.join();
   }
-  // One request at a time: the caller waits for the future before it submits the next.
-  std::future<Message> submit(std::function<Message()> work) {
-    std::packaged_task<Message()> task(std::move(work));
-    auto result = task.get_future();
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      task_ = std::move(task);
-    }
-    wake_.notify_one();
-    return result;
+
+  // Heartbeats go out every interval while a Computing lives, the first one an interval after it
+  // began. begin() does not wake the idle thread (that wake-up would be on the request's path):
+  // the thread looks every quarter interval, so it sees a request before its first is due.
+  class Computing {
+   public:
+    Computing(Heartbeats& h, std::uint64_t step, double time) : h_(h) { h_.begin(step, time); }
+    ~Computing() { h_.end(); }
+    Computing(const Computing&) = delete;
+    Computing& operator=(const Computing&) = delete;
+
+   private:
+    Heartbeats& h_;
+  };
+
+  // The coupler's RunSetup.heartbeat_interval replaces the service's own (0: keep it).
+  void setInterval(double seconds) {
+    if (!(seconds > 0.0)) return;
+    std::lock_guard<std::mutex> lock(mutex_);  // notified under it: the thread is waiting
+    interval_ = std::max(std::chrono::duration_cast<std::chrono::milliseconds>(
+                             std::chrono::duration<double>(seconds)),
+                         std::chrono::milliseconds(1));
+    idleTick_ = std::max(interval_ / 4, std::chrono::milliseconds(1));
+    wake_.notify_one();  // from a wait of the old idle tick
+  }
+
+  // A heartbeat that could not be sent ends the service, as a failed send of its own would.
+  void rethrowSendFailure() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (failure_) std::rethrow_exception(std::exchange(failure_, nullptr));
   }
 
  private:
+  void begin(std::uint64_t step, double time) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    computing_ = true;
+    step_ = step;
+    time_ = time;
+    started_ = last_ = std::chrono::steady_clock::now();
+  }
+  void end() noexcept {
+    std::lock_guard<std::mutex> lock(mutex_);  // waits for a heartbeat being sent
+    computing_ = false;
+  }
   void loop() {
     std::unique_lock<std::mutex> lock(mutex_);
-    while (true) {
-      wake_.wait(lock, [this] { return quit_ || task_.valid(); });
-      if (!task_.valid()) return;  // quit and nothing left to do
-      auto task = std::move(task_);
-      task_ = std::packaged_task<Message()>();
-      lock.unlock();
-      task();  // an exception goes into the future
-      lock.lock();
+    while (!quit_) {
+      if (!computing_ || failure_) {
+        wake_.wait_for(lock, idleTick_);
+        continue;
+      }
+      const auto due = last_ + interval_;
+      if (std::chrono::steady_clock::now() < due) {
+        wake_.wait_until(lock, due);
+        continue;
+      }
+      const auto now = std::chrono::steady_clock::now();
+      Message hb;
+      hb.header.step = step_;
+      hb.header.time = time_;
+      hb.body = Heartbeat{std::chrono::duration<double>(now - started_).count()};
+      try {
+        ch_.send(std::move(hb));
+      } catch (...) {
+        failure_ = std::current_exception();
+      }
+      last_ = now;
     }
   }
+  Channel& ch_;
+  std::chrono::milliseconds interval_;
+  std::chrono::milliseconds idleTick_;
   std::mutex mutex_;
   std::condition_variable wake_;
-  std::packaged_task<Message()> task_;
   bool quit_ = false;
+  bool computing_ = false;
+  std::uint64_t step_ = 0;
+  double time_ = 0.0;
+  std::chrono::steady_clock::time_point started_, last_;
+  std::exception_ptr failure_;
   std::thread thread_;  // last: starts after the members it uses
 };
 
@@ -154,7 +216,7 @@ int runService(const ServiceOptions& opt, SolverHandler& handler) {
   std::uint64_t received = 0;  // messages from the coupler (a refused client delivers none)
 
   ServiceState state = ServiceState::AwaitHello;
-  RequestWorker worker;
+  Heartbeats heartbeats(ch, opt.heartbeatInterval);
   auto lastHeard = std::chrono::steady_clock::now();
   std::uint64_t step = 0;
   double time = 0.0;
@@ -215,51 +277,53 @@ int runService(const ServiceOptions& opt, SolverHandler& handler) {
     step = m.header.step;
     time = m.header.time;
 
-    // Compute the reply on the worker thread; keep heartbeats going meanwhile.
-    auto work = worker.submit([&]() -> Message {
-      Message reply;
-      reply.header.step = m.header.step;
-      reply.header.time = m.header.time;
-      std::visit(
-          [&](auto& b) {
-            using T = std::decay_t<decltype(b)>;
-            if constexpr (std::is_same_v<T, Hello>) {
-              reply.body = handler.hello(b);
-            } else if constexpr (std::is_same_v<T, RunSetup>) {
-              SetupReply setup = handler.setup(b);
-              checkFrameLimit(opt, b.grid.cellCount(), setup.particleCount);
-              reply.body = std::move(setup);
-              ch.setGrid(b.grid);
-            } else if constexpr (std::is_same_v<T, TimeStep>) {
-              handler.timeStep(b);
-              reply.body = Ack{};
-            } else if constexpr (std::is_same_v<T, Advance>) {
-              AdvanceReply r = handler.advance(b, m.header);
-              reply.header.time = r.reachedTime;
-              reply.body = std::move(r);
-            } else if constexpr (std::is_same_v<T, OutputRequest>) {
-              reply.body = handler.output(b);
-            } else if constexpr (std::is_same_v<T, CheckpointRequest>) {
-              reply.body = handler.checkpoint(b);
-            } else if constexpr (std::is_same_v<T, RestartRequest>) {
-              handler.restart(b);
-              reply.body = Ack{};
-            }
-          },
-          m.body);
-      return reply;
-    });
-    const auto started = std::chrono::steady_clock::now();
-    while (work.wait_for(opt.heartbeatInterval) != std::future_status::ready) {
-      Message hb;
-      hb.header.step = step;
-      hb.header.time = time;
-      hb.body = Heartbeat{std::chrono::duration<double>(std::chrono::steady_clock::now() - started)
-                              .count()};
-      ch.send(std::move(hb));
+    // Compute the reply on this thread; the heartbeat thread keeps the coupler informed.
+    Message reply;
+    reply.header.step = m.header.step;
+    reply.header.time = m.header.time;
+    std::optional<GridSpec> grid;  // set on the channel once the socket is this thread's again
+    double heartbeatInterval = 0;  // RunSetup's, s
+    std::exception_ptr failure;
+    {
+      Heartbeats::Computing computing(heartbeats, step, time);
+      try {
+        std::visit(
+            [&](auto& b) {
+              using T = std::decay_t<decltype(b)>;
+              if constexpr (std::is_same_v<T, Hello>) {
+                reply.body = handler.hello(b);
+              } else if constexpr (std::is_same_v<T, RunSetup>) {
+                SetupReply setup = handler.setup(b);
+                checkFrameLimit(opt, b.grid.cellCount(), setup.particleCount);
+                reply.body = std::move(setup);
+                grid = b.grid;
+                heartbeatInterval = b.heartbeatInterval;
+              } else if constexpr (std::is_same_v<T, TimeStep>) {
+                handler.timeStep(b);
+                reply.body = Ack{};
+              } else if constexpr (std::is_same_v<T, Advance>) {
+                AdvanceReply r = handler.advance(b, m.header);
+                reply.header.time = r.reachedTime;
+                reply.body = std::move(r);
+              } else if constexpr (std::is_same_v<T, OutputRequest>) {
+                reply.body = handler.output(b);
+              } else if constexpr (std::is_same_v<T, CheckpointRequest>) {
+                reply.body = handler.checkpoint(b);
+              } else if constexpr (std::is_same_v<T, RestartRequest>) {
+                handler.restart(b);
+                reply.body = Ack{};
+              }
+            },
+            m.body);
+      } catch (...) {
+        failure = std::current_exception();
+      }
     }
+    heartbeats.rethrowSendFailure();
     try {
-      Message reply = work.get();
+      if (failure) std::rethrow_exception(failure);
+      if (grid) ch.setGrid(*grid);
+      heartbeats.setInterval(heartbeatInterval);
       const bool wasHello = std::holds_alternative<Hello>(m.body);
       const bool wasSetup = std::holds_alternative<RunSetup>(m.body);
       const bool wasStep = std::holds_alternative<TimeStep>(m.body) ||

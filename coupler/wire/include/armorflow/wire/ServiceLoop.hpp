@@ -1,8 +1,9 @@
 #pragma once
 // The service side of the protocol: binds the endpoint, answers the coupler's requests in the
 // order the protocol allows (a checked state machine), keeps sending heartbeats while a request
-// is being computed (the computation runs on a worker thread; this thread owns the socket), and
-// turns exceptions into Error messages. A solver service implements SolverHandler.
+// is being computed (the computation runs on the calling thread, which owns the socket; a
+// heartbeat thread sends on it only while a request is computed), and turns exceptions into Error
+// messages. A solver service implements SolverHandler.
 #include <atomic>
 #include <chrono>
 #include <string>
@@ -31,7 +32,7 @@ struct ServiceOptions {
   std::string endpoint;            // tcp://HOST:PORT or ipc://PATH to bind
   Role role = Role::Unspecified;
   std::string name = "service";    // for log lines and Error.origin
-  std::chrono::milliseconds heartbeatInterval{250};
+  std::chrono::milliseconds heartbeatInterval{250};  // until RunSetup gives the coupler's
   // After the hand-shake: exit if the coupler sends nothing for this long (it died).
   std::chrono::milliseconds idleTimeout{30000};
   std::int64_t maxMessageBytes = 1LL << 31;
