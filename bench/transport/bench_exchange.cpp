@@ -28,7 +28,8 @@
 // before anything is allocated, in this process and the forked peers: freed blocks stay mapped
 // and are reused, so a steady exchange does not pay first-touch page faults for libzmq's receive
 // buffers and the codec's fresh vectors (on this kind of VM a fresh page costs ~10-40 us).
-// --malloc default leaves glibc as the services currently run it.
+// --malloc default leaves glibc's default (the coupler and the services keep freed memory as
+// --malloc keep does: armorflow::keepFreedMemoryForReuse, common/Memory.hpp).
 // Times in microseconds unless stated; 1 GB = 1e9 B.
 #include <malloc.h>
 #include <sched.h>

@@ -97,6 +97,13 @@ PeerOptions peer(const std::string& ep, std::chrono::milliseconds hb = 1000ms) {
   p.connectTimeout = 3000ms;
   return p;
 }
+
+// Hello, RunSetup (heartbeats every 50 ms) and TimeStep: the service is then Running.
+void startRun(PeerLink& link) {
+  link.request<HelloReply>(Hello{"t", "1", Role::Dem}, 0, 0.0, "HelloReply");
+  link.request<SetupReply>(setupBeatingEvery(0.05), 0, 0.0, "SetupReply");
+  link.request<Ack>(TimeStep{1, 1, 1, 1}, 0, 0.0, "Ack");
+}
 }  // namespace
 
 TEST(ServiceLoop, FullSequenceAndShutdown) {
@@ -145,9 +152,7 @@ TEST(ServiceLoop, HeartbeatsKeepALongComputationAlive) {
   ServiceThread svc(ep, solver);
   zmq::context_t ctx(1);
   PeerLink link(ctx, peer(ep, 600ms));
-  link.request<HelloReply>(Hello{"t", "1", Role::Dem}, 0, 0.0, "HelloReply");
-  link.request<SetupReply>(setupBeatingEvery(0.05), 0, 0.0, "SetupReply");
-  link.request<Ack>(TimeStep{1, 1, 1, 1}, 0, 0.0, "Ack");
+  startRun(link);
   auto r = link.request<AdvanceReply>(Advance{Stage::TwoWay, 2.0, 1, false, {}, {}, {}, {}, {}, {}},
                                       1, 0.0, "AdvanceReply");
   EXPECT_EQ(r.reachedTime, 2.0);
@@ -162,9 +167,7 @@ TEST(ServiceLoop, HeartbeatsFollowTheIntervalOfTheCouplersRunSetup) {
   ServiceThread svc(ep, solver, 2000ms);
   zmq::context_t ctx(1);
   PeerLink link(ctx, peer(ep, 400ms));
-  link.request<HelloReply>(Hello{"t", "1", Role::Dem}, 0, 0.0, "HelloReply");
-  link.request<SetupReply>(setupBeatingEvery(0.05), 0, 0.0, "SetupReply");
-  link.request<Ack>(TimeStep{1, 1, 1, 1}, 0, 0.0, "Ack");
+  startRun(link);
   EXPECT_EQ(
       link.request<AdvanceReply>(Advance{Stage::TwoWay, 2.0, 1, false, {}, {}, {}, {}, {}, {}}, 1,
                                  0.0, "AdvanceReply")
@@ -181,9 +184,7 @@ TEST(ServiceLoop, EveryRequestIsComputedOnTheThreadThatRunsTheService) {
   ServiceThread svc(ep, solver);
   zmq::context_t ctx(1);
   PeerLink link(ctx, peer(ep, 1000ms));
-  link.request<HelloReply>(Hello{"t", "1", Role::Dem}, 0, 0.0, "HelloReply");
-  link.request<SetupReply>(setupBeatingEvery(0.05), 0, 0.0, "SetupReply");
-  link.request<Ack>(TimeStep{1, 1, 1, 1}, 0, 0.0, "Ack");
+  startRun(link);
   for (int i = 1; i <= 3; ++i)
     EXPECT_EQ(link.request<AdvanceReply>(
                       Advance{Stage::TwoWay, 1.0 * i, 1, false, {}, {}, {}, {}, {}, {}}, i, 0.0,
@@ -208,9 +209,7 @@ TEST(ServiceLoop, ASolverErrorDuringHeartbeatsComesBackNamedAndTheServiceGoesOn)
   ServiceThread svc(ep, solver);
   zmq::context_t ctx(1);
   PeerLink link(ctx, peer(ep, 1000ms));
-  link.request<HelloReply>(Hello{"t", "1", Role::Dem}, 0, 0.0, "HelloReply");
-  link.request<SetupReply>(setupBeatingEvery(0.05), 0, 0.0, "SetupReply");
-  link.request<Ack>(TimeStep{1, 1, 1, 1}, 0, 0.0, "Ack");
+  startRun(link);
   try {
     link.request<AdvanceReply>(Advance{Stage::TwoWay, 0.5, 1, false, {}, {}, {}, {}, {}, {}}, 1,
                                0.0, "AdvanceReply");
