@@ -33,7 +33,8 @@ namespace {
 // The request is computed on the thread that owns the socket, and a second thread sends the
 // heartbeats meanwhile. A worker thread computing while this thread waited for it (as before)
 // cost two thread wake-ups per request, the submit and the reply, on the coupling step's critical
-// path: 20-80 us each on a VM whose idle core halts (a wake-up is an IPI through the hypervisor).
+// path: together 20-80 us on a VM whose idle core halts (a wake-up is an IPI through the
+// hypervisor).
 // One thread for every request also keeps OpenMP's thread team (it lives per calling thread). The
 // socket changes hands only under the mutex (libzmq allows a socket to move between threads with a
 // full memory barrier): the heartbeat thread sends only between begin() and end(), while the
