@@ -382,6 +382,18 @@ Message cfdRequestWith(std::optional<ParticleData> p, std::optional<ParticleFram
   return m;
 }
 std::string bytesOf(const zmq::message_t& f) { return std::string(f.data<char>(), f.size()); }
+// Every array of a ParticleData, exactly.
+void expectSameParticles(const ParticleData& got, const ParticleData& want) {
+  EXPECT_EQ(got.porosity, want.porosity);
+  EXPECT_EQ(got.solidVelocity, want.solidVelocity);
+  EXPECT_EQ(got.id, want.id);
+  EXPECT_EQ(got.position, want.position);
+  EXPECT_EQ(got.velocity, want.velocity);
+  EXPECT_EQ(got.angularVelocity, want.angularVelocity);
+  EXPECT_EQ(got.volume, want.volume);
+  EXPECT_EQ(got.diameter, want.diameter);
+  EXPECT_EQ(got.density, want.density);
+}
 }  // namespace
 
 TEST(Codec, KeptParticleFramesAreForwardedAsTheSameBytesWithoutACopy) {
@@ -415,17 +427,9 @@ TEST(Codec, KeptParticleFramesAreForwardedAsTheSameBytesWithoutACopy) {
   cfd.grid = grid();
   const auto a = std::get<Advance>(decode(toCfd, cfd).body);
   ASSERT_TRUE(a.particles);
-  EXPECT_EQ(a.particles->porosity, p.porosity);
-  EXPECT_EQ(a.particles->solidVelocity, p.solidVelocity);
-  EXPECT_EQ(a.particles->id, p.id);
-  EXPECT_EQ(a.particles->position, p.position);
-  EXPECT_EQ(a.particles->angularVelocity, p.angularVelocity);
-  EXPECT_EQ(a.particles->density, p.density);
+  expectSameParticles(*a.particles, p);
   const ParticleData back = reply.particleFrames->toData();
-  EXPECT_EQ(back.porosity, p.porosity);
-  EXPECT_EQ(back.velocity, p.velocity);
-  EXPECT_EQ(back.volume, p.volume);
-  EXPECT_EQ(back.diameter, p.diameter);
+  expectSameParticles(back, p);
   const auto again = encode(cfdRequestWith(std::nullopt, ParticleFrames::fromData(back)));
   for (std::size_t i = 0; i < again.size(); ++i)
     EXPECT_EQ(bytesOf(again[i]), bytesOf(reencoded[i])) << "frame " << i;
