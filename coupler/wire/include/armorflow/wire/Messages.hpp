@@ -106,7 +106,8 @@ struct RunSetup {
   Vec3 gravity{0, 0, -9.81};
   double fluidDensity = 1000.0, fluidViscosity = 1.0e-3;
   std::string runId;
-  double heartbeatInterval = 0.5;
+  // s; 0 (the wire's value when the field is absent): the service keeps its own interval.
+  double heartbeatInterval = 0;
 };
 struct SetupReply {
   double stableTimeStep = 0;
