@@ -551,6 +551,68 @@ TEST(RevetmentBuild, LooseStonesPutBackKeepTheLayersStones) {
   EXPECT_EQ(a.str(), b.str());
 }
 
+// Band build (placement_bands): the small 1:1 reach laid in three bands from the bottom up. Each
+// band holds a third of the planned stones (±1), the bands' stones by the planned height of
+// their centres; the layer settles with every stone inside it, comes back bit for bit from the
+// cache, and is another layer than the build at once (a stone more than 1 mm elsewhere; the band
+// path draws no random numbers, the plan is the same). A band count outside 1 … 50 is refused,
+// naming the key and the range.
+TEST(RevetmentBuild, BandBuildLaysTheLayerFromTheBottomUp) {
+  namespace fs = std::filesystem;
+  RevetmentSettings s = smallRevetment();
+  s.placementCandidates = 16;
+  s.replaceLooseStones = true;
+  const RevetmentGeometry geom(s);
+  Scene atOnce;
+  const RevetmentReport r1 = buildRevetment(s, atOnce);
+  EXPECT_TRUE(r1.bandStones.empty());
+
+  s.placementBands = 3;
+  const fs::path dir = armorflow::testing::freshTempDir("revbands");
+  s.cacheFile = (dir / "bands.state").string();
+  Scene banded;
+  const RevetmentReport rb = buildRevetment(s, banded);
+  const std::size_t planned = rb.bodies.size() + rb.removedStones.size();
+  std::printf(
+      "%zu planned stones in bands of %zu, %zu, %zu; %zu removed; porosity %.3f (at once "
+      "%.3f)\n",
+      planned, rb.bandStones.at(0), rb.bandStones.at(1), rb.bandStones.at(2),
+      rb.removedStones.size(), rb.layerPorosity, r1.layerPorosity);
+  EXPECT_TRUE(rb.settled);
+  EXPECT_FALSE(rb.fromCache);
+  ASSERT_EQ(rb.bandStones.size(), 3u);
+  std::size_t sum = 0;
+  for (std::size_t n : rb.bandStones) {
+    EXPECT_NEAR(static_cast<double>(n), static_cast<double>(planned) / 3.0, 1.0);
+    sum += n;
+  }
+  EXPECT_EQ(sum, planned);
+  for (std::size_t k = 0; k < rb.bodies.size(); ++k)
+    EXPECT_FALSE(
+        outsideLayer(s, geom, banded.bodies().position[rb.bodies[k]], rb.meanNominalDiameter))
+        << "stone " << k;
+  EXPECT_GT(rb.layerPorosity, 0.35);
+  EXPECT_LT(rb.layerPorosity, 0.60);
+
+  Scene cached;
+  const RevetmentReport rc = buildRevetment(s, cached);
+  EXPECT_TRUE(rc.fromCache);
+  ASSERT_EQ(r1.bodies.size(), rb.bodies.size()) << "the test needs builds that keep as many stones";
+  expectSameLayerAndAnother(banded.bodies().position, cached.bodies().position,
+                            atOnce.bodies().position);
+
+  RevetmentSettings bad = smallRevetment();
+  bad.placementBands = 0;
+  try {
+    (void)planRevetment(bad, RevetmentGeometry(bad));
+    FAIL() << "placement_bands = 0 was accepted";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("revetment.placement_bands = 0"), std::string::npos) << what;
+    EXPECT_NE(what.find("1 … 50"), std::string::npos) << what;
+  }
+}
+
 // Build cache: the second build with the same cache file skips the settling and leaves the scene
 // bit for bit as the first (its whole saved state, and the state after 0.05 s more); a damaged
 // file is refused with a warning and the layer settled again, to the same state. (A file of
@@ -683,6 +745,19 @@ TEST(RevetmentConfigTest, DeclaresReadsAndRefuses) {
     EXPECT_NE(what.find("end_face"), std::string::npos) << what;
   }
   EXPECT_FALSE(s.replaceLooseStones);  // the default
+  EXPECT_EQ(s.placementBands, 1);      // the default: all at once
+  const auto bands = config::Document::fromString(
+      "revetment:\n  slope: 3\n  crest_height: 0.2\n  toe_y: 0.7\n  placement_bands: 4\n");
+  config::validateOrThrow(bands, dem);
+  EXPECT_EQ(readRevetmentSettings(config::Config(bands, dem)).placementBands, 4);
+  const auto noBands = config::Document::fromString("revetment:\n  placement_bands: 0\n");
+  try {
+    config::validateOrThrow(noBands, dem);
+    FAIL() << "placement_bands: 0 was accepted";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("revetment.placement_bands"), std::string::npos) << what;
+  }
   const auto putBack = config::Document::fromString(
       "revetment:\n  slope: 3\n  crest_height: 0.2\n  toe_y: 0.7\n  replace_loose_stones: true\n");
   config::validateOrThrow(putBack, dem);

@@ -102,13 +102,18 @@ class LayerPlacer {
 
   void add(const BallSpec& b) { placed_.add(b); }
 
+  // The centre of mass for a stone of balls `rel` lowered at (at.x, at.y) onto the core, the
+  // toe wall and the balls added before (as each candidate spot of place() is).
+  Vec3 lowerAt(const std::vector<BallSpec>& rel, const Vec3& at, double nominalDiameter) const {
+    Vec3 lo, hi;
+    bounds(rel, lo, hi);
+    return lower(rel, at, lo, hi, 1e-4 * nominalDiameter);
+  }
+
   // The centre of mass for a stone of balls `rel` (relative to its centre of mass, world axes).
   Vec3 place(const std::vector<BallSpec>& rel, double nominalDiameter, RevetmentRandom& rng) const {
-    Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
-    for (const auto& b : rel) {
-      lo = lo.cwiseMin(b.centre - Vec3::Constant(b.radius));
-      hi = hi.cwiseMax(b.centre + Vec3::Constant(b.radius));
-    }
+    Vec3 lo, hi;
+    bounds(rel, lo, hi);
     const double gap = 1e-4 * nominalDiameter;
     Vec3 best = candidate(rel, lo, hi, gap, rng);
     double bestHeight = s_.placementCandidates > 1 ? aboveCore(best) : 0.0;
@@ -136,7 +141,23 @@ class LayerPlacer {
       r2 = 1.0 - r2;
     }
     const auto& t = tris_[ti];
-    Vec3 p = t[0] + r1 * (t[1] - t[0]) + r2 * (t[2] - t[0]);
+    return lower(rel, t[0] + r1 * (t[1] - t[0]) + r2 * (t[2] - t[0]), lo, hi, gap);
+  }
+
+  static void bounds(const std::vector<BallSpec>& rel, Vec3& lo, Vec3& hi) {
+    lo = Vec3::Constant(1e300);
+    hi = Vec3::Constant(-1e300);
+    for (const auto& b : rel) {
+      lo = lo.cwiseMin(b.centre - Vec3::Constant(b.radius));
+      hi = hi.cwiseMax(b.centre + Vec3::Constant(b.radius));
+    }
+  }
+
+  // The stone (balls `rel`, bounding box lo–hi about its centre of mass) kept `gap` inside the
+  // end and side walls at the spot p, lowered from above until it rests on the core, the toe
+  // wall or the balls placed before.
+  Vec3 lower(const std::vector<BallSpec>& rel, Vec3 p, const Vec3& lo, const Vec3& hi,
+             double gap) const {
     if (s_.endWalls) p.x() = std::clamp(p.x(), gap - lo.x(), s_.length - gap - hi.x());
     p.y() = std::clamp(p.y(), gap - lo.y(), s_.width - gap - hi.y());
     double z = -1e300;
@@ -211,6 +232,9 @@ RevetmentPlan planRevetment(const RevetmentSettings& s, const RevetmentGeometry&
   if (s.placementCandidates < 1 || s.placementCandidates > 1000)
     throw configError(fmt() << "revetment.placement_candidates = " << s.placementCandidates
                             << ": expected 1 … 1000");
+  if (s.placementBands < 1 || s.placementBands > 50)
+    throw configError(fmt() << "revetment.placement_bands = " << s.placementBands
+                            << ": expected 1 … 50");
   double mixSum = 0.0;
   for (double m : s.shapeMix) {
     if (!(m >= 0.0)) throw configError("revetment.shape_mix: expected three fractions >= 0");
@@ -514,6 +538,16 @@ std::vector<Pose> plannedPoses(const RevetmentPlan& plan, const std::vector<std:
   return out;
 }
 
+// The balls of planned stone i with its definition frame at `pose`.
+std::vector<BallSpec> placedBalls(const RevetmentPlan& plan, std::size_t i, const Pose& pose) {
+  const PlannedStone& st = plan.stones[i];
+  std::vector<BallSpec> out;
+  for (const auto& b : plan.templates[st.templateIndex].balls)
+    out.push_back({pose.position + pose.orientation * (b.centre * st.nominalDiameter),
+                   b.radius * st.nominalDiameter});
+  return out;
+}
+
 // The settling of the stones rep.bodies (RevetmentSettings: soft phase, stiffness ramp, final
 // parameters, then undamped), or with `fromRest` only the final-parameter phases (for stones
 // placed where a settled scene had them). Leaves the settling contact model, time step and
@@ -676,12 +710,103 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
   } else {
     std::size_t fastest = 0;
     const long startSteps = scene.stepCount();
+    const double maxBall = largestBall(plan.templates, StoneMassDistribution(s.grading, s.density));
+    // A fresh scene for a settling trial, with the settings of `scene` the settling keeps.
+    const auto newTrial = [&](double time) {
+      auto trial = std::make_unique<Scene>();
+      trial->setGravity(scene.gravity());
+      trial->setSkin(scene.skin());
+      trial->setMaxOverlapRatio(scene.maxOverlapRatio());
+      trial->setThreads(settleThreads);
+      trial->setTime(time);
+      addWalls(geom, *trial);
+      return trial;
+    };
+    // Where each stone's definition frame went in a settled trial: the rigid motion of its body
+    // from the start (x0, q0: the bodies' poses when added) applied to its pose then.
+    const auto settledPose = [](const BodyArrays& tb, std::size_t b, const Pose& start,
+                                const Vec3& x0, const Quat& q0) {
+      const Quat r = (tb.orientation[b] * q0.conjugate()).normalized();
+      return Pose{tb.position[b] + r * (start.position - x0), (r * start.orientation).normalized()};
+    };
+    // The start poses of all stones: the plan's, or with placementBands > 1 where the band build
+    // left them (settled, at rest), and whether they are at rest.
+    std::vector<Pose> poses = plannedPoses(plan, all);
+    long bandSteps = 0;
+    double bandTime = prevTime;
+    const bool banded = s.placementBands > 1 && all.size() > 1;
+    if (banded) {
+      // Bands by the planned height of the stones' centres, equal in number, from the bottom up:
+      // band b holds the stones of rank [b n / N, (b + 1) n / N) in height.
+      const std::size_t nb =
+          std::min<std::size_t>(static_cast<std::size_t>(s.placementBands), all.size());
+      std::vector<std::size_t> byHeight = all;
+      std::stable_sort(byHeight.begin(), byHeight.end(), [&](std::size_t a, std::size_t b) {
+        return plan.stones[a].position.z() < plan.stones[b].position.z();
+      });
+      std::vector<std::size_t> bandOf(all.size());
+      for (std::size_t r = 0; r < byHeight.size(); ++r) bandOf[byHeight[r]] = r * nb / all.size();
+      std::vector<bool> inScene(all.size(), false);
+      for (std::size_t band = 0; band < nb; ++band) {
+        // The stones of the bands so far, in plan order: the earlier ones where they settled,
+        // this band's lowered at their planned spot and orientation onto the settled stones.
+        std::unique_ptr<Scene> trial = newTrial(bandTime);
+        std::vector<std::size_t> members;
+        std::vector<Pose> start;
+        LayerPlacer placer(s, geom, maxBall);
+        for (std::size_t i : all)
+          if (inScene[i])
+            for (const auto& b : placedBalls(plan, i, poses[i])) placer.add(b);
+        std::size_t added = 0;
+        double top = -1e300;
+        for (std::size_t i : all) {
+          if (bandOf[i] == band) {
+            const PlannedStone& st = plan.stones[i];
+            std::vector<BallSpec> rel = plan.worldBalls(i);
+            for (auto& b : rel) b.centre -= st.position;
+            const Vec3 c = placer.lowerAt(rel, st.position, st.nominalDiameter);
+            for (const auto& b : rel) placer.add({c + b.centre, b.radius});
+            poses[i] = {c, st.orientation};
+            inScene[i] = true;
+            ++added;
+            top = std::max(top, st.position.z());
+          }
+          if (inScene[i]) {
+            members.push_back(i);
+            start.push_back(poses[i]);
+          }
+        }
+        RevetmentReport bandRep;
+        addStones(shapes, plan, members, start, *trial, bandRep);
+        const std::vector<Vec3> x0 = trial->bodies().position;
+        const std::vector<Quat> q0 = trial->bodies().orientation;
+        settleStones(s, plan, members, *trial, bandRep, false, log);
+        bandSteps += trial->stepCount();
+        const double bandStart = bandTime;
+        bandTime = trial->time();
+        std::size_t outside = 0;
+        for (std::size_t k = 0; k < members.size(); ++k) {
+          const std::size_t b = bandRep.bodies[k];
+          poses[members[k]] = settledPose(trial->bodies(), b, start[k], x0[b], q0[b]);
+          if (outsideLayer(s, geom, trial->bodies().position[b], bandRep.meanNominalDiameter))
+            ++outside;
+        }
+        rep.bandStones.push_back(added);
+        log.info(std::string(
+            fmt() << "revetment: band " << band + 1 << " of " << nb
+                  << " (revetment.placement_bands): " << added << " stones planned up to z = "
+                  << top << " m lowered onto the bands below; " << members.size()
+                  << " stones settled " << (bandRep.settled ? "" : "NOT ") << "in "
+                  << bandTime - bandStart << " s simulated, " << outside << " outside the layer"));
+      }
+    }
     if (!s.removeLooseStones) {
       addWalls(geom, scene);
-      addStones(shapes, plan, all, plannedPoses(plan, all), scene, rep);
+      addStones(shapes, plan, all, poses, scene, rep);
       scene.setThreads(settleThreads);
-      fastest = settleStones(s, plan, all, scene, rep, false, log);
-      rep.settleSteps = scene.stepCount() - startSteps;
+      scene.setTime(bandTime);
+      fastest = settleStones(s, plan, all, scene, rep, banded, log);
+      rep.settleSteps = scene.stepCount() - startSteps + bandSteps;
     } else {
       // Settle the planned stones in a trial scene and keep those in the layer: a stone the build
       // left on the flume floor outside the layer is not part of the revetment (a builder in the
@@ -695,27 +820,18 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
       // placementCandidates nearest the core, the layer's lowest gaps first) instead of
       // removing them; the last two rounds remove as without it.
       const int maxRounds = s.replaceLooseStones ? 6 : 4;
-      const double maxBall =
-          largestBall(plan.templates, StoneMassDistribution(s.grading, s.density));
       RevetmentRandom replaceRng(s.seed ^ 0x5265706c61636521ULL);
-      std::vector<Pose> poses = plannedPoses(plan, all);
-      long trialSteps = 0;
-      double trialTime = prevTime;
+      long trialSteps = bandSteps;
+      double trialTime = bandTime;
       std::unique_ptr<Scene> trial;
       RevetmentReport trialRep;
       for (int round = 0; round < maxRounds; ++round) {
-        trial = std::make_unique<Scene>();
-        trial->setGravity(scene.gravity());
-        trial->setSkin(scene.skin());
-        trial->setMaxOverlapRatio(scene.maxOverlapRatio());
-        trial->setThreads(settleThreads);
-        trial->setTime(trialTime);
-        addWalls(geom, *trial);
+        trial = newTrial(trialTime);
         trialRep = RevetmentReport{};
         addStones(shapes, plan, kept, poses, *trial, trialRep);
         const std::vector<Vec3> x0 = trial->bodies().position;
         const std::vector<Quat> q0 = trial->bodies().orientation;
-        fastest = settleStones(s, plan, kept, *trial, trialRep, round > 0, log);
+        fastest = settleStones(s, plan, kept, *trial, trialRep, round > 0 || banded, log);
         trialSteps += trial->stepCount();
         trialTime = trial->time();
         const BodyArrays& tb = trial->bodies();
@@ -729,10 +845,8 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
             loose[k] = true;
             continue;
           }
-          const Quat r = (tb.orientation[b] * q0[b].conjugate()).normalized();
           stay.push_back(i);
-          moved.push_back({tb.position[b] + r * (poses[k].position - x0[b]),
-                           (r * poses[k].orientation).normalized()});
+          moved.push_back(settledPose(tb, b, poses[k], x0[b], q0[b]));
         }
         if (out.empty()) break;
         if (s.replaceLooseStones && round + 2 < maxRounds) {

@@ -69,6 +69,10 @@ void declareRevetmentConfig(config::Schema& s) {
   s.integer("placement_candidates", d.placementCandidates, 1, 1000,
             "candidate spots per stone; the stone goes where it lies lowest above the core (1: "
             "rained at random; more: an even layer filled from the lowest gap, docs/revetment.md)");
+  s.integer("placement_bands", d.placementBands, 1, 50,
+            "build the layer in this many bands of equal stone count from the bottom up, each "
+            "lowered onto the bands below and settled before the next (1: all placed, then "
+            "settled at once; docs/revetment.md)");
   s.integer("stone_count", d.stoneCount, 0, 10000000,
             "number of stones; 0: layer volume × (1 − target_porosity) / mean stone volume");
   s.integer("seed", static_cast<long>(d.seed), 0, 4611686018427387903L,
@@ -127,6 +131,7 @@ RevetmentSettings readRevetmentSettings(const config::Config& c) {
   s.targetPorosity = c.number(p + "target_porosity");
   s.stoneCount = static_cast<int>(c.integer(p + "stone_count"));
   s.placementCandidates = static_cast<int>(c.integer(p + "placement_candidates"));
+  s.placementBands = static_cast<int>(c.integer(p + "placement_bands"));
   s.seed = static_cast<std::uint64_t>(c.integer(p + "seed"));
   s.settleSoftening = c.number(p + "settle.softening");
   s.settleRampStages = static_cast<int>(c.integer(p + "settle.ramp_stages"));

@@ -68,6 +68,9 @@ struct RevetmentReport {
   // mass (kg); the figures above are of the stones kept.
   std::vector<std::size_t> removedStones;
   double removedMass = 0.0;
+  // Stones placed in each band of a band build (RevetmentSettings::placementBands > 1), from the
+  // bottom up; empty when built at once or read from the cache.
+  std::vector<std::size_t> bandStones;
   RevetmentControlVolume controlVolume;  // inner part of the layer
   double layerPorosity = 0.0;            // [-], in controlVolume
   double fullLayerPorosity = 0.0;        // [-], normal distance 0 … layerThickness

@@ -52,6 +52,12 @@ struct RevetmentSettings {
   // above the core is taken (a builder filling the lowest gap first: an even layer). 1: the first
   // point, stones rained at random (they pile up where they happen to fall).
   int placementCandidates = 1;
+  // Build in this many bands from the bottom up (1: all stones placed, then settled at once). The
+  // planned stones are split by the height of their planned centres into bands of equal number;
+  // each band is lowered at its planned spots and orientations onto the bands below as they
+  // settled, and the stones so far settle before the next band is placed: a builder laying the
+  // layer up the slope, each stone seated on those below it.
+  int placementBands = 1;
   // ---- settling (contact model "linear" of the core) ----
   // The final contact parameters (the paper's: kn = ks = 1e8 N/m, μ = 5.5, βn = βs = 0.4). The
   // stones first settle with the stiffnesses × settleSoftening (larger time step), then the
