@@ -13,3 +13,10 @@ add_test(NAME flume_end_to_end
          COMMAND ${PROJECT_SOURCE_DIR}/tests/postprocess/flume_end_to_end.sh $<TARGET_FILE:armorflow>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/flume_tiny_run)
 set_tests_properties(flume_end_to_end PROPERTIES LABELS integration TIMEOUT 300)
+
+# scripts/flume_stone_turbulence.py on a synthetic run with linear k and eps (exact medians) and
+# the admittance's limits; a run without two-way snapshots refused.
+add_test(NAME flume_stone_turbulence
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/postprocess/check_flume_stone_turbulence.py
+                 ${PROJECT_SOURCE_DIR}/scripts/flume_stone_turbulence.py)
+set_tests_properties(flume_stone_turbulence PROPERTIES LABELS integration TIMEOUT 60)
