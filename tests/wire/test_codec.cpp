@@ -444,6 +444,93 @@ TEST(Codec, KeptParticleFramesAreForwardedAsTheSameBytesWithoutACopy) {
   }
 }
 
+// A message the sender gives up (encode(Message&&), what Channel::send does) hands each array's
+// buffer to its frame: the frames hold the very buffers the vectors had (no copy), carry the
+// same bytes as the frames of the const encode, which copies (its frames are other buffers),
+// and decode to the same values. Every kind of array: the DEM's particles, the CFD's forces,
+// flow field and probes, output arrays, and a checkpoint's state.
+TEST(Codec, AMessageGivenUpHandsItsArraysToTheFramesWithoutACopy) {
+  const std::size_t cells = grid().cellCount();
+  AdvanceReply r;
+  r.stage = Stage::PreFlow;
+  r.particles = particles(5);
+  ForceData fd;
+  for (std::uint64_t i = 0; i < 5; ++i) fd.id.push_back(100 + i);
+  for (auto* v :
+       {&fd.total, &fd.drag, &fd.pressureGradient, &fd.buoyancy, &fd.extension, &fd.torque})
+    v->assign(5, Vec3(0.5, -1, 2));
+  r.forces = fd;
+  FlowFieldData flow;
+  flow.velocity.assign(cells, Vec3(1, 0, 0));
+  flow.pressure.assign(cells, 3.0);
+  flow.pressureGradient.assign(cells, Vec3(0, 0, -9810));
+  flow.porosity.assign(cells, 0.8);
+  flow.k.assign(cells, 0.01);
+  flow.epsilon.assign(cells, 0.002);
+  r.flow = flow;
+  r.probes = ProbeData{{Vec3(1, 2, 3)}, {4.0}, {0.5}};
+  Message m;
+  m.body = r;
+  // The buffers in the order the arrays are written (particles, forces, flow, probes).
+  std::vector<const void*> buffers;
+  const auto at = [&](const auto&... v) {
+    (buffers.push_back(static_cast<const void*>(v.data())), ...);
+  };
+  {
+    const auto& b = std::get<AdvanceReply>(m.body);
+    const ParticleData& p = *b.particles;
+    at(p.porosity, p.solidVelocity, p.id, p.position, p.velocity, p.angularVelocity, p.volume,
+       p.diameter, p.density);
+    const ForceData& f = *b.forces;
+    at(f.id, f.total, f.drag, f.pressureGradient, f.buoyancy, f.extension, f.torque);
+    const FlowFieldData& w = *b.flow;
+    at(w.velocity, w.pressure, w.pressureGradient, w.porosity, w.k, w.epsilon);
+    at(b.probes->velocity, b.probes->pressure, b.probes->k);
+  }
+  const auto copied = encode(static_cast<const Message&>(m));
+  auto given = encode(std::move(m));
+  ASSERT_EQ(given.size(), 1 + buffers.size());
+  ASSERT_EQ(copied.size(), given.size());
+  for (std::size_t i = 0; i < given.size(); ++i) {
+    EXPECT_EQ(bytesOf(given[i]), bytesOf(copied[i])) << "frame " << i;
+    if (i == 0) continue;
+    EXPECT_EQ(given[i].data(), buffers[i - 1]) << "frame " << i << " is not the array's buffer";
+    EXPECT_NE(copied[i].data(), buffers[i - 1]) << "frame " << i;
+  }
+  DecodeContext ctx;
+  ctx.grid = grid();
+  const auto back = std::get<AdvanceReply>(decode(given, ctx).body);
+  ASSERT_TRUE(back.particles && back.forces && back.flow && back.probes);
+  expectSameParticles(*back.particles, particles(5));
+  EXPECT_EQ(back.forces->torque, fd.torque);
+  EXPECT_EQ(back.flow->epsilon, flow.epsilon);
+  EXPECT_EQ(back.probes->k, std::vector<double>{0.5});
+
+  Message out;
+  OutputReply o;
+  o.arrays.push_back({"velocity", "m/s", "particle", {2, 3}, {1, 2, 3, 4, 5, 6}, {}});
+  o.arrays.push_back({"id", "1", "particle", {2}, {}, {5, 6}});
+  const void* values = o.arrays[0].values.data();
+  const void* ids = o.arrays[1].ids.data();
+  out.body = std::move(o);
+  auto outFrames = encode(std::move(out));
+  ASSERT_EQ(outFrames.size(), 3u);
+  EXPECT_EQ(outFrames[1].data(), values);
+  EXPECT_EQ(outFrames[2].data(), ids);
+  const auto outBack = std::get<OutputReply>(decode(outFrames, {}).body);
+  EXPECT_EQ(outBack.arrays.at(0).values, (std::vector<double>{1, 2, 3, 4, 5, 6}));
+  EXPECT_EQ(outBack.arrays.at(1).ids, (std::vector<std::uint64_t>{5, 6}));
+
+  Message ck;
+  ck.body = CheckpointReply{"t", "f", {1, 2, 3}};
+  const void* state = std::get<CheckpointReply>(ck.body).state.data();
+  auto ckFrames = encode(std::move(ck));
+  ASSERT_EQ(ckFrames.size(), 2u);
+  EXPECT_EQ(ckFrames[1].data(), state);
+  EXPECT_EQ(std::get<CheckpointReply>(decode(ckFrames, {}).body).state,
+            (std::vector<std::uint8_t>{1, 2, 3}));
+}
+
 TEST(Codec, KeptParticleFramesAreCheckedAsDecodedOnes) {
   struct Bad {
     const char* what;

@@ -66,7 +66,7 @@ void Channel::send(Message m) {
   m.header.protocolVersion = m.header.protocolVersion == 0 ? kProtocolVersion : m.header.protocolVersion;
   m.header.sender = opt_.self;
   m.header.sequence = ++seqOut_;
-  auto frames = encode(m);
+  auto frames = encode(std::move(m));  // the arrays' buffers become the frames
   for (std::size_t i = 0; i < frames.size(); ++i) {
     const auto flags = i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none;
     if (!socket_.send(frames[i], flags))

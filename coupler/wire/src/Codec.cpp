@@ -79,6 +79,31 @@ class Writer {
   void bytes(const std::string& name, const std::vector<std::uint8_t>& v) {
     add(name, pb::DTYPE_UINT8, v.data(), v.size(), v.size(), 1, "1", "");
   }
+  // The same from vectors the caller gives up: the frame takes over the vector's buffer (no
+  // copy of the bytes; ZeroMQ frees it once sent).
+  void doubles(const std::string& name, std::vector<double>&& v, std::size_t n, std::size_t cols,
+               const std::string& unit, const std::string& location = "") {
+    adopt(name, pb::DTYPE_FLOAT64, std::move(v), n, cols, unit, location);
+  }
+  void vec3(const std::string& name, std::vector<Vec3>&& v, const std::string& unit,
+            const std::string& location = "") {
+    const std::size_t n = v.size();
+    adopt(name, pb::DTYPE_FLOAT64, std::move(v), n, 3, unit, location);
+  }
+  void scalars(const std::string& name, std::vector<double>&& v, const std::string& unit,
+               const std::string& location = "") {
+    const std::size_t n = v.size();
+    adopt(name, pb::DTYPE_FLOAT64, std::move(v), n, 1, unit, location);
+  }
+  void ids(const std::string& name, std::vector<std::uint64_t>&& v,
+           const std::string& location = "") {
+    const std::size_t n = v.size();
+    adopt(name, pb::DTYPE_UINT64, std::move(v), n, 1, "1", location);
+  }
+  void bytes(const std::string& name, std::vector<std::uint8_t>&& v) {
+    const std::size_t n = v.size();
+    adopt(name, pb::DTYPE_UINT8, std::move(v), n, 1, "1", "");
+  }
   // An array as it arrived: its description and its frame, shared (no copy of the bytes).
   void forward(const pb::ArrayRef& ref, zmq::message_t& frame) {
     pb::ArrayRef* a = env_.add_arrays();
@@ -108,6 +133,22 @@ class Writer {
     frames_.emplace_back(bytes);
     if (bytes) std::memcpy(frames_.back().data(), data, bytes);
   }
+  template <class T>
+  void adopt(const std::string& name, pb::DType t, std::vector<T>&& v, std::size_t n,
+             std::size_t cols, const std::string& unit, const std::string& loc) {
+    const std::size_t bytes = v.size() * sizeof(T);
+    if (bytes == 0) {
+      add(name, t, nullptr, 0, n, cols, unit, loc);
+      return;
+    }
+    // The array described as add() does, then a frame over the vector's own buffer; the vector
+    // lives on the heap until ZeroMQ releases the frame (possibly on its I/O thread).
+    add(name, t, nullptr, 0, n, cols, unit, loc);
+    auto* keep = new std::vector<T>(std::move(v));
+    frames_.back() = zmq::message_t(
+        keep->data(), bytes, [](void*, void* hint) { delete static_cast<std::vector<T>*>(hint); },
+        keep);
+  }
   pb::Envelope& env_;
   std::vector<zmq::message_t> frames_;
 };
@@ -126,43 +167,51 @@ constexpr const char* kParticleArrays[] = {
     "particle_position", "particle_velocity", "particle_angular_velocity",
     "particle_volume",   "particle_diameter", "particle_density"};
 
-void writeParticles(Writer& w, const ParticleData& p) {
-  w.scalars("porosity", p.porosity, "1", "cell");
-  w.vec3("solid_velocity", p.solidVelocity, "m/s", "cell");
-  w.ids("particle_id", p.id, "particle");
-  w.vec3("particle_position", p.position, "m", "particle");
-  w.vec3("particle_velocity", p.velocity, "m/s", "particle");
-  w.vec3("particle_angular_velocity", p.angularVelocity, "rad/s", "particle");
-  w.scalars("particle_volume", p.volume, "m^3", "particle");
-  w.scalars("particle_diameter", p.diameter, "m", "particle");
-  w.scalars("particle_density", p.density, "kg/m^3", "particle");
+// The write functions take the data as const (copied into the frames) or as an rvalue (each
+// array's buffer handed to its frame): P is `const X&` or `X`.
+#define AF_FWD(member) std::forward<P>(p).member
+template <class P>
+void writeParticles(Writer& w, P&& p) {
+  w.scalars("porosity", AF_FWD(porosity), "1", "cell");
+  w.vec3("solid_velocity", AF_FWD(solidVelocity), "m/s", "cell");
+  w.ids("particle_id", AF_FWD(id), "particle");
+  w.vec3("particle_position", AF_FWD(position), "m", "particle");
+  w.vec3("particle_velocity", AF_FWD(velocity), "m/s", "particle");
+  w.vec3("particle_angular_velocity", AF_FWD(angularVelocity), "rad/s", "particle");
+  w.scalars("particle_volume", AF_FWD(volume), "m^3", "particle");
+  w.scalars("particle_diameter", AF_FWD(diameter), "m", "particle");
+  w.scalars("particle_density", AF_FWD(density), "kg/m^3", "particle");
 }
 void forwardParticles(Writer& w, const ParticleFrames& p) {
   const detail::FrameSet& fs = p.frameSet();
   for (std::size_t i = 0; i < fs.refs.size(); ++i) w.forward(fs.refs[i], fs.frames[i]);
 }
-void writeForces(Writer& w, const ForceData& f) {
-  w.ids("force_id", f.id, "particle");
-  w.vec3("force_total", f.total, "N", "particle");
-  w.vec3("force_drag", f.drag, "N", "particle");
-  w.vec3("force_pressure_gradient", f.pressureGradient, "N", "particle");
-  w.vec3("force_buoyancy", f.buoyancy, "N", "particle");
-  w.vec3("force_extension", f.extension, "N", "particle");
-  w.vec3("force_torque", f.torque, "N m", "particle");
+template <class P>
+void writeForces(Writer& w, P&& p) {
+  w.ids("force_id", AF_FWD(id), "particle");
+  w.vec3("force_total", AF_FWD(total), "N", "particle");
+  w.vec3("force_drag", AF_FWD(drag), "N", "particle");
+  w.vec3("force_pressure_gradient", AF_FWD(pressureGradient), "N", "particle");
+  w.vec3("force_buoyancy", AF_FWD(buoyancy), "N", "particle");
+  w.vec3("force_extension", AF_FWD(extension), "N", "particle");
+  w.vec3("force_torque", AF_FWD(torque), "N m", "particle");
 }
-void writeFlow(Writer& w, const FlowFieldData& f) {
-  w.vec3("flow_velocity", f.velocity, "m/s", "cell");
-  w.scalars("flow_pressure", f.pressure, "Pa", "cell");
-  w.vec3("flow_pressure_gradient", f.pressureGradient, "Pa/m", "cell");
-  w.scalars("flow_porosity", f.porosity, "1", "cell");
-  if (!f.k.empty()) w.scalars("flow_k", f.k, "m^2/s^2", "cell");
-  if (!f.epsilon.empty()) w.scalars("flow_epsilon", f.epsilon, "m^2/s^3", "cell");
+template <class P>
+void writeFlow(Writer& w, P&& p) {
+  w.vec3("flow_velocity", AF_FWD(velocity), "m/s", "cell");
+  w.scalars("flow_pressure", AF_FWD(pressure), "Pa", "cell");
+  w.vec3("flow_pressure_gradient", AF_FWD(pressureGradient), "Pa/m", "cell");
+  w.scalars("flow_porosity", AF_FWD(porosity), "1", "cell");
+  if (!p.k.empty()) w.scalars("flow_k", AF_FWD(k), "m^2/s^2", "cell");
+  if (!p.epsilon.empty()) w.scalars("flow_epsilon", AF_FWD(epsilon), "m^2/s^3", "cell");
 }
-void writeProbes(Writer& w, const ProbeData& p) {
-  w.vec3("probe_velocity", p.velocity, "m/s", "probe");
-  w.scalars("probe_pressure", p.pressure, "Pa", "probe");
-  if (!p.k.empty()) w.scalars("probe_k", p.k, "m^2/s^2", "probe");
+template <class P>
+void writeProbes(Writer& w, P&& p) {
+  w.vec3("probe_velocity", AF_FWD(velocity), "m/s", "probe");
+  w.scalars("probe_pressure", AF_FWD(pressure), "Pa", "probe");
+  if (!p.k.empty()) w.scalars("probe_k", AF_FWD(k), "m^2/s^2", "probe");
 }
+#undef AF_FWD
 
 pb::Role toPb(Role r) { return static_cast<pb::Role>(static_cast<int>(r)); }
 pb::Stage toPb(Stage s) { return static_cast<pb::Stage>(static_cast<int>(s)); }
@@ -450,7 +499,10 @@ GridSpec readGrid(const pb::Grid& g, const Reader& r) {
 }  // namespace
 
 // ---------------------------------------------------------------- encode
-std::vector<zmq::message_t> encode(const Message& m) {
+namespace {
+// M is `const Message&` (arrays copied into the frames) or `Message` (arrays handed over).
+template <class M>
+std::vector<zmq::message_t> encodeMessage(M&& m) {
   pb::Envelope env;
   auto* h = env.mutable_header();
   h->set_protocol_version(m.header.protocolVersion);
@@ -460,8 +512,9 @@ std::vector<zmq::message_t> encode(const Message& m) {
   h->set_sequence(m.header.sequence);
   Writer w(env);
   std::visit(
-      [&](const auto& b) {
+      [&](auto&& b) {
         using T = std::decay_t<decltype(b)>;
+        using B = decltype(b);
         if constexpr (std::is_same_v<T, Hello>) {
           auto* x = env.mutable_hello();
           x->set_coupler_name(b.couplerName);
@@ -516,10 +569,10 @@ std::vector<zmq::message_t> encode(const Message& m) {
           if (b.particles && b.particleFrames)
             throw Error(ExitCode::Internal,
                         "an Advance carries both particles and particle frames");
-          if (b.particles) writeParticles(w, *b.particles);
+          if (b.particles) writeParticles(w, *std::forward<B>(b).particles);
           if (b.particleFrames) forwardParticles(w, *b.particleFrames);
-          if (b.forces) writeForces(w, *b.forces);
-          if (b.flow) writeFlow(w, *b.flow);
+          if (b.forces) writeForces(w, *std::forward<B>(b).forces);
+          if (b.flow) writeFlow(w, *std::forward<B>(b).flow);
         } else if constexpr (std::is_same_v<T, AdvanceReply>) {
           auto* x = env.mutable_advance_reply();
           x->set_stage(toPb(b.stage));
@@ -535,22 +588,30 @@ std::vector<zmq::message_t> encode(const Message& m) {
           if (b.particles && b.particleFrames)
             throw Error(ExitCode::Internal,
                         "an AdvanceReply carries both particles and particle frames");
-          if (b.particles) writeParticles(w, *b.particles);
+          if (b.particles) writeParticles(w, *std::forward<B>(b).particles);
           if (b.particleFrames) forwardParticles(w, *b.particleFrames);
-          if (b.forces) writeForces(w, *b.forces);
-          if (b.flow) writeFlow(w, *b.flow);
-          if (b.probes) writeProbes(w, *b.probes);
+          if (b.forces) writeForces(w, *std::forward<B>(b).forces);
+          if (b.flow) writeFlow(w, *std::forward<B>(b).flow);
+          if (b.probes) writeProbes(w, *std::forward<B>(b).probes);
         } else if constexpr (std::is_same_v<T, OutputRequest>) {
           env.mutable_output_request()->set_index(b.index);
         } else if constexpr (std::is_same_v<T, OutputReply>) {
           env.mutable_output_reply()->set_index(b.index);
-          for (const auto& a : b.arrays) {
+          for (auto&& a : std::forward<B>(b).arrays) {
             const std::size_t rows = a.shape.empty() ? 0 : a.shape[0];
             const std::size_t cols = a.shape.size() > 1 ? a.shape[1] : 1;
-            if (!a.ids.empty() || (a.values.empty() && rows > 0))
-              w.ids("out:" + a.name, a.ids, a.location);
-            else
-              w.doubles("out:" + a.name, a.values.data(), rows, cols, a.unit, a.location);
+            using A = decltype(a);
+            if constexpr (std::is_const_v<std::remove_reference_t<A>>) {
+              if (!a.ids.empty() || (a.values.empty() && rows > 0))
+                w.ids("out:" + a.name, a.ids, a.location);
+              else
+                w.doubles("out:" + a.name, a.values.data(), rows, cols, a.unit, a.location);
+            } else {
+              if (!a.ids.empty() || (a.values.empty() && rows > 0))
+                w.ids("out:" + a.name, std::move(a.ids), a.location);
+              else
+                w.doubles("out:" + a.name, std::move(a.values), rows, cols, a.unit, a.location);
+            }
           }
         } else if constexpr (std::is_same_v<T, CheckpointRequest>) {
           env.mutable_checkpoint_request()->set_tag(b.tag);
@@ -558,10 +619,10 @@ std::vector<zmq::message_t> encode(const Message& m) {
           auto* x = env.mutable_checkpoint_reply();
           x->set_tag(b.tag);
           x->set_format(b.format);
-          w.bytes("state", b.state);
+          w.bytes("state", std::forward<B>(b).state);
         } else if constexpr (std::is_same_v<T, RestartRequest>) {
           env.mutable_restart_request()->set_tag(b.tag);
-          w.bytes("state", b.state);
+          w.bytes("state", std::forward<B>(b).state);
         } else if constexpr (std::is_same_v<T, Heartbeat>) {
           env.mutable_heartbeat()->set_busy_seconds(b.busySeconds);
         } else if constexpr (std::is_same_v<T, Shutdown>) {
@@ -573,9 +634,13 @@ std::vector<zmq::message_t> encode(const Message& m) {
           x->set_origin(b.origin);
         }
       },
-      m.body);
+      std::forward<M>(m).body);
   return w.finish();
 }
+}  // namespace
+
+std::vector<zmq::message_t> encode(const Message& m) { return encodeMessage(m); }
+std::vector<zmq::message_t> encode(Message&& m) { return encodeMessage(std::move(m)); }
 
 // ---------------------------------------------------------------- decode
 Message decode(std::vector<zmq::message_t>& frames, const DecodeContext& ctx) {

@@ -27,6 +27,9 @@ struct DecodeContext {
 };
 
 std::vector<zmq::message_t> encode(const Message& m);
+// The same frames from a message the caller gives up: each array's buffer becomes its frame
+// without a copy (the message's arrays are left empty; ZeroMQ frees the buffers once sent).
+std::vector<zmq::message_t> encode(Message&& m);
 Message decode(std::vector<zmq::message_t>& frames, const DecodeContext& ctx);
 
 // Packed-repeated alternative for large arrays (used only by bench/transport to compare the
