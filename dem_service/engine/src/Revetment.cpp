@@ -729,8 +729,9 @@ RevetmentReport buildRevetment(const RevetmentSettings& s, Scene& scene, const L
       const Quat r = (tb.orientation[b] * q0.conjugate()).normalized();
       return Pose{tb.position[b] + r * (start.position - x0), (r * start.orientation).normalized()};
     };
-    // The start poses of all stones: the plan's, or with placementBands > 1 where the band build
-    // left them (settled, at rest), and whether they are at rest.
+    // The start poses of all stones, in plan order (`all` is 0 … n − 1): the plan's, or with
+    // placementBands > 1 where the band build left them (settled: the rounds below then start
+    // from rest).
     std::vector<Pose> poses = plannedPoses(plan, all);
     long bandSteps = 0;
     double bandTime = prevTime;
