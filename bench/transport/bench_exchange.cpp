@@ -434,6 +434,10 @@ struct ExchangeRow {
   std::size_t n = 0, cells = 0, reqBytes = 0, repBytes = 0;
   Stats wireRtt, rawRtt, memcpy;
   double copyReq = 0, encReq = 0, decReq = 0, copyRep = 0, encRep = 0, decRep = 0;
+  // A reply built from a solver's own arrays and sent: copied into the message, then encoded as
+  // const (copied again into the frames) or given up (encode(Message&&): the buffers become the
+  // frames).
+  double copyEncRep = 0, copyGiveRep = 0;
 };
 
 }  // namespace
@@ -740,6 +744,14 @@ int main(int argc, char** argv) try {
       row.copyRep = timeIt(creps, 1, [&] { sink = repMsg; }).median;
       row.encRep = timeIt(creps, 1, [&] { fsink = wire::encode(repMsg); }).median;
       row.decRep = timeIt(creps, 1, [&] { sink = wire::decode(repFrames, dctx); }).median;
+      row.copyEncRep = timeIt(creps, 1, [&] {
+                         wire::Message built = repMsg;
+                         fsink = wire::encode(built);
+                       }).median;
+      row.copyGiveRep = timeIt(creps, 1, [&] {
+                          wire::Message built = repMsg;
+                          fsink = wire::encode(std::move(built));
+                        }).median;
       sink = wire::Message{};
       fsink.clear();
 
@@ -824,6 +836,20 @@ int main(int argc, char** argv) try {
                 (r.wireRtt.median - r.rawRtt.median) / 1e3);
     const std::string k = r.transport + "_" + std::to_string(r.n);
     js.put("codec_sum_ms_" + k, sum / 1e3);
+  }
+  if (!rows.empty())
+    std::printf(
+        "\n## A reply built from the solver's arrays: copied into the message, then encoded as "
+        "const (a second copy into the frames) or given up (encode(Message&&), what Channel::send "
+        "does: the buffers become the frames), median ms\n\n"
+        "| transport | particles | copy + encode | copy + encode given up | ratio |\n"
+        "|---|---|---|---|---|\n");
+  for (const auto& r : rows) {
+    std::printf("| %s | %zu | %.3f | %.3f | %.2f |\n", r.transport.c_str(), r.n, r.copyEncRep / 1e3,
+                r.copyGiveRep / 1e3, r.copyEncRep / r.copyGiveRep);
+    const std::string k = r.transport + "_" + std::to_string(r.n);
+    js.put("reply_copy_encode_ms_" + k, r.copyEncRep / 1e3);
+    js.put("reply_copy_give_ms_" + k, r.copyGiveRep / 1e3);
   }
 
   for (auto& [t, c] : wirePeers) waitpid(c.pid, nullptr, 0);
