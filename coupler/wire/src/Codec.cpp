@@ -136,18 +136,17 @@ class Writer {
   template <class T>
   void adopt(const std::string& name, pb::DType t, std::vector<T>&& v, std::size_t n,
              std::size_t cols, const std::string& unit, const std::string& loc) {
-    const std::size_t bytes = v.size() * sizeof(T);
-    if (bytes == 0) {
-      add(name, t, nullptr, 0, n, cols, unit, loc);
-      return;
-    }
-    // The array described as add() does, then a frame over the vector's own buffer; the vector
-    // lives on the heap until ZeroMQ releases the frame (possibly on its I/O thread).
+    // The array described as add() does (an empty frame), then, unless empty, a frame over the
+    // vector's own buffer: the vector lives on the heap until ZeroMQ releases the frame
+    // (possibly on its I/O thread).
     add(name, t, nullptr, 0, n, cols, unit, loc);
-    auto* keep = new std::vector<T>(std::move(v));
+    const std::size_t bytes = v.size() * sizeof(T);
+    if (bytes == 0) return;
+    auto keep = std::make_unique<std::vector<T>>(std::move(v));
     frames_.back() = zmq::message_t(
         keep->data(), bytes, [](void*, void* hint) { delete static_cast<std::vector<T>*>(hint); },
-        keep);
+        keep.get());
+    keep.release();  // now the frame's
   }
   pb::Envelope& env_;
   std::vector<zmq::message_t> frames_;
