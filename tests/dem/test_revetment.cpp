@@ -573,6 +573,7 @@ TEST(RevetmentBuild, BandBuildLaysTheLayerFromTheBottomUp) {
   Scene banded;
   const RevetmentReport rb = buildRevetment(s, banded);
   const std::size_t planned = rb.bodies.size() + rb.removedStones.size();
+  ASSERT_EQ(rb.bandStones.size(), 3u);
   std::printf(
       "%zu planned stones in bands of %zu, %zu, %zu; %zu removed; porosity %.3f (at once "
       "%.3f)\n",
@@ -580,7 +581,6 @@ TEST(RevetmentBuild, BandBuildLaysTheLayerFromTheBottomUp) {
       rb.removedStones.size(), rb.layerPorosity, r1.layerPorosity);
   EXPECT_TRUE(rb.settled);
   EXPECT_FALSE(rb.fromCache);
-  ASSERT_EQ(rb.bandStones.size(), 3u);
   std::size_t sum = 0;
   for (std::size_t n : rb.bandStones) {
     EXPECT_NEAR(static_cast<double>(n), static_cast<double>(planned) / 3.0, 1.0);
