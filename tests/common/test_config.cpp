@@ -2,9 +2,13 @@
 // value and what was expected.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+
+#include "TempDir.hpp"
 #include "armorflow/common/Config.hpp"
-#include "armorflow/common/Hash.hpp"
 #include "armorflow/common/Error.hpp"
+#include "armorflow/common/Hash.hpp"
 
 using namespace armorflow;
 using namespace armorflow::config;
@@ -233,6 +237,167 @@ TEST(Config, KeyWithADotInItsNameIsRefusedNotDropped) {
             "be read: write nested sections, a: {b: {c: ...}} (dotted names are for --set)");
   // --set takes dotted names and makes nested sections: no issue.
   EXPECT_EQ(firstIssue(kGood, {"dem.threads=4"}), "");
+}
+
+// ---------------------------------------------------------------- extends
+namespace {
+std::string writeFile(const std::string& dir, const std::string& name, const std::string& text) {
+  const std::string path = dir + "/" + name;
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+  std::ofstream(path) << text;
+  return path;
+}
+std::string loadError(const std::string& path) {
+  try {
+    Document::load(path);
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ExitCode::Config);
+    return e.what();
+  }
+  return "";
+}
+const char* kBase =
+    "dem:\n"                                  // 1
+    "  contact:\n"                            // 2
+    "    kn: 2.0e8\n"                         // 3
+    "  threads: 2\n"                          // 4
+    "  model: rrlinear\n"                     // 5
+    "grid:\n"                                 // 6
+    "  spacing: [0.1, 0.1, 0.1]\n"            // 7
+    "flow:\n"                                 // 8
+    "  steps:\n"                              // 9
+    "    - {velocity: 1.0, duration: 40}\n"   // 10
+    "    - {velocity: 1.4, duration: 40}\n";  // 11
+}  // namespace
+
+TEST(ConfigExtends, AFileLaysItsKeysOverItsBase) {
+  const std::string dir = armorflow::testing::freshTempDir("extends");
+  const std::string base = writeFile(dir, "base.yaml", kBase);
+  const std::string variant = writeFile(dir, "variants/v.yaml",
+                                        "# a variant of ../base.yaml\n"  // 1
+                                        "extends: ../base.yaml\n"        // 2
+                                        "dem:\n"                         // 3
+                                        "  contact: {kn: 3.0e8}\n"       // 4
+                                        "  rolling: true\n"              // 5
+                                        "flow:\n"                        // 6
+                                        "  steps:\n"                     // 7
+                                        "    - {velocity: 2.0, duration: 10}\n");
+  const Schema s = demoSchema();
+  const auto doc = Document::load(variant);
+  ASSERT_TRUE(validate(doc, s).empty());
+  const Config c(doc, s);
+  EXPECT_DOUBLE_EQ(c.number("dem.contact.kn"), 3.0e8);  // laid over
+  EXPECT_EQ(c.integer("dem.threads"), 2);               // kept from the base, in the same section
+  EXPECT_EQ(c.string("dem.model"), "rrlinear");
+  EXPECT_TRUE(c.boolean("dem.rolling"));                // new in the variant
+  EXPECT_DOUBLE_EQ(c.vector3("grid.spacing")[1], 0.1);  // a section only the base has
+  const auto steps = c.listItems("flow.steps");         // a list replaces the base's whole
+  ASSERT_EQ(steps.size(), 1u);
+  EXPECT_DOUBLE_EQ(itemNumber(steps[0], "velocity"), 2.0);
+  EXPECT_FALSE(doc.at("extends").IsDefined());
+  EXPECT_EQ(doc.dump().find("extends"), std::string::npos) << doc.dump();
+  EXPECT_EQ(doc.file(), variant);
+  // Each key is placed in the file and on the line it came from.
+  EXPECT_EQ(doc.where("dem.contact.kn"), variant + ":4");
+  EXPECT_EQ(doc.where("dem.rolling"), variant + ":5");
+  EXPECT_EQ(doc.where("flow.steps"), variant + ":7");
+  EXPECT_EQ(doc.where("dem.threads"), base + ":4");
+  EXPECT_EQ(doc.where("grid.spacing"), base + ":7");
+  // --set still has the last word.
+  const auto set = Document::load(variant, {"dem.threads=4"});
+  EXPECT_EQ(Config(set, s).integer("dem.threads"), 4);
+  EXPECT_EQ(set.where("dem.threads"), "--set dem.threads=4");
+
+  // A chain: the second variant's base extends the first base in turn.
+  const std::string v2 = writeFile(dir, "variants/v2.yaml",
+                                   "extends: v.yaml\n"
+                                   "dem: {threads: 8, model: linear}\n");
+  const auto d2 = Document::load(v2);
+  ASSERT_TRUE(validate(d2, s).empty());
+  const Config c2(d2, s);
+  EXPECT_EQ(c2.integer("dem.threads"), 8);
+  EXPECT_EQ(c2.string("dem.model"), "linear");
+  EXPECT_DOUBLE_EQ(c2.number("dem.contact.kn"), 3.0e8);
+  EXPECT_EQ(c2.listItems("flow.steps").size(), 1u);
+  EXPECT_EQ(d2.where("dem.threads"), v2 + ":2");
+  EXPECT_EQ(d2.where("dem.contact.kn"), variant + ":4");
+  EXPECT_EQ(d2.where("grid.spacing"), base + ":7");
+}
+
+TEST(ConfigExtends, ProblemsNameTheFileTheyAreIn) {
+  const std::string dir = armorflow::testing::freshTempDir("extends-bad");
+  const std::string base =
+      writeFile(dir, "base.yaml",
+                std::string(kBase) + "dem_x: 1\n");  // 12: unknown, in the base
+  const std::string variant = writeFile(dir, "v.yaml",
+                                        "extends: base.yaml\n"
+                                        "dem:\n"
+                                        "  contakt: {kn: 1}\n"  // 3: unknown, in the variant
+                                        "  threads: 99\n");     // 4: out of range
+  const auto issues = validate(Document::load(variant), demoSchema());
+  std::string all;
+  for (const auto& i : issues) all += i.message + "\n";
+  ASSERT_EQ(issues.size(), 3u) << all;
+  EXPECT_NE(all.find(variant + ":3: unknown key 'dem.contakt'"), std::string::npos) << all;
+  EXPECT_NE(all.find(variant + ":4"), std::string::npos) << all;
+  EXPECT_NE(all.find("'99'"), std::string::npos) << all;
+  EXPECT_NE(all.find(base + ":12: unknown key 'dem_x'"), std::string::npos) << all;
+}
+
+TEST(ConfigExtends, ABaseThatCannotBeReadOrLeadsBackIsRefusedNamingTheKey) {
+  const std::string dir = armorflow::testing::freshTempDir("extends-refused");
+  const std::string missing =
+      writeFile(dir, "missing.yaml", "# a variant\nextends: nowhere.yaml\n");
+  EXPECT_EQ(loadError(missing), missing + ":2: key 'extends' is 'nowhere.yaml', but '" + dir +
+                                    "/nowhere.yaml' is not a readable file: expected the path of a "
+                                    "base config file, relative to this file");
+  const std::string list = writeFile(dir, "list.yaml", "extends: [a.yaml, b.yaml]\n");
+  EXPECT_EQ(loadError(list), list +
+                                 ":1: key 'extends' is '[a.yaml, b.yaml]': expected the path of "
+                                 "a base config file, relative to this file (e.g. extends: "
+                                 "flume-1to1.yaml)");
+  const std::string self = writeFile(dir, "self.yaml", "extends: ./self.yaml\n");
+  EXPECT_EQ(loadError(self), self + ":1: key 'extends' is './self.yaml', which makes a cycle: " +
+                                 self + " -> " + self +
+                                 "; expected a base that does "
+                                 "not lead back to this file");
+  const std::string a = writeFile(dir, "a.yaml", "extends: b.yaml\n");
+  const std::string b = writeFile(dir, "b.yaml", "grid: {spacing: [1, 1, 1]}\nextends: a.yaml\n");
+  EXPECT_EQ(loadError(a), b + ":2: key 'extends' is 'a.yaml', which makes a cycle: " + a + " -> " +
+                              b + " -> " + dir +
+                              "/a.yaml; expected a base that does not lead "
+                              "back to this file");
+  // Sixteen files that extend one another load; seventeen are refused.
+  for (int i = 0; i < 17; ++i)
+    writeFile(dir, "chain" + std::to_string(i) + ".yaml",
+              "extends: chain" + std::to_string(i + 1) + ".yaml\n");
+  writeFile(dir, "chain17.yaml", kBase);
+  EXPECT_EQ(Config(Document::load(dir + "/chain1.yaml"), demoSchema()).integer("dem.threads"), 2);
+  EXPECT_EQ(loadError(dir + "/chain0.yaml"),
+            dir +
+                "/chain16.yaml:1: key 'extends' is 'chain17.yaml': more than 16 files extend one "
+                "another; expected a shorter chain");
+  // Broken YAML in a base names the base and its line.
+  writeFile(dir, "broken.yaml", "dem:\n  threads: [1,\n");
+  const std::string onBroken = writeFile(dir, "on-broken.yaml", "extends: broken.yaml\n");
+  const std::string broken = loadError(onBroken);
+  EXPECT_EQ(broken.rfind(dir + "/broken.yaml:", 0), 0u) << broken;
+  EXPECT_NE(broken.find("not valid YAML"), std::string::npos) << broken;
+}
+
+// The shipped variants are their bases plus the keys they name, nothing else.
+TEST(ConfigExtends, TheFlumeVariantsAreTheirBasesWithTheirKeys) {
+  const std::string root = std::string(ARMORFLOW_SOURCE_DIR) + "/configs/flume/";
+  for (const std::string slope : {"1to1", "1to3"}) {
+    const auto variant = Document::load(root + "flume-" + slope + "-yielding-toe.yaml");
+    const auto base =
+        Document::load(root + "flume-" + slope + ".yaml",
+                       {"run.name=flume-" + slope + "-yielding-toe",
+                        "dem.revetment.toe_wall_height=0", "dem.contact.wall.mu=0.7"});
+    EXPECT_EQ(variant.dump(), base.dump()) << slope;
+    // A key the variant leaves alone is placed in the base, on its line there.
+    EXPECT_EQ(variant.where("dem.revetment.density"), base.where("dem.revetment.density"));
+  }
 }
 
 // FNV-1a 64 (armorflow/common/Hash.hpp), the cache-key hash: the published test vectors

@@ -3,6 +3,7 @@
 // and what was expected; `run` launches no process and creates no run directory.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "Process.hpp"
@@ -98,11 +99,20 @@ TEST(BadConfigFile, MissingFileAndBrokenYamlAreConfigErrors) {
   EXPECT_EQ(r.code, 1) << "a usage error has its own exit code";
 }
 
-TEST(GoodConfig, DefaultScenarioValidates) {
+TEST(GoodConfig, EveryShippedConfigValidates) {
+  // configs/default.yaml, the flume configs and their variants (which extend them).
   const std::string dir = tempDir("goodcfg");
-  const auto r = run({bin("armorflow"), "check", src("configs/default.yaml")}, dir);
-  EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.out.find("valid"), std::string::npos);
+  std::vector<std::string> configs;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(src("configs")))
+    if (e.is_regular_file() && e.path().extension() == ".yaml")
+      configs.push_back(e.path().string());
+  std::sort(configs.begin(), configs.end());
+  ASSERT_GE(configs.size(), 5u) << "default, flume-1to1, flume-1to3 and their two variants";
+  for (const auto& c : configs) {
+    const auto r = run({bin("armorflow"), "check", c}, dir);
+    EXPECT_EQ(r.code, 0) << c << ": " << r.err;
+    EXPECT_NE(r.out.find("valid"), std::string::npos) << c << ": " << r.out;
+  }
 }
 
 TEST(Documentation, ConfigurationReferenceIsCurrent) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
@@ -121,12 +122,140 @@ std::optional<std::pair<std::string, std::string>> splitAssignment(const std::st
 }
 
 // ---------------------------------------------------------------- Document
+namespace {
+
+constexpr std::size_t kMaxExtendsDepth = 16;
+
+// Records `file` as the origin of `path` and of every key below it; `replace` false keeps the
+// origins already recorded (those of a base's own base).
+void recordOrigins(const YAML::Node& n, const std::string& path, const std::string& file,
+                   bool replace, std::map<std::string, std::string>& origin) {
+  if (!path.empty()) {
+    if (replace)
+      origin[path] = file;
+    else
+      origin.emplace(path, file);
+  }
+  if (!n.IsMap()) return;
+  for (auto it = n.begin(); it != n.end(); ++it)
+    if (it->first.IsScalar())
+      recordOrigins(it->second, path.empty() ? it->first.Scalar() : path + "." + it->first.Scalar(),
+                    file, replace, origin);
+}
+
+void forgetOriginsBelow(const std::string& path, std::map<std::string, std::string>& origin) {
+  const std::string below = path + ".";
+  for (auto it = origin.lower_bound(below); it != origin.end() && it->first.starts_with(below);)
+    it = origin.erase(it);
+}
+
+// The value of scalar key `k` in map `m`, or an undefined node.
+YAML::Node child(const YAML::Node& m, const std::string& k) {
+  for (auto it = m.begin(); it != m.end(); ++it)
+    if (it->first.IsScalar() && it->first.Scalar() == k) return it->second;
+  return YAML::Node(YAML::NodeType::Undefined);
+}
+
+// `over` laid over `base`: a new map whose key and value nodes are the two documents' own (so
+// their marks, the lines where() reports, stay those of their files), in the base's order with
+// the new keys after. Sections merge; any other value replaces the base's. The top-level
+// "extends" of `over` is left out.
+YAML::Node overlay(const YAML::Node& base, const YAML::Node& over, const std::string& path,
+                   const std::string& overFile, std::map<std::string, std::string>& origin) {
+  YAML::Node out(YAML::NodeType::Map);
+  out.SetStyle(base.Style());  // a section written {a: 1, b: 2} stays so in dump()
+  auto full = [&](const std::string& k) { return path.empty() ? k : path + "." + k; };
+  auto take = [&](const YAML::Node& key, const YAML::Node& value) {
+    forgetOriginsBelow(full(key.Scalar()), origin);
+    recordOrigins(value, full(key.Scalar()), overFile, true, origin);
+    out.force_insert(key, value);
+  };
+  for (auto it = base.begin(); it != base.end(); ++it) {
+    YAML::Node mineKey, mine(YAML::NodeType::Undefined);
+    if (it->first.IsScalar())
+      for (auto o = over.begin(); o != over.end(); ++o)
+        if (o->first.IsScalar() && o->first.Scalar() == it->first.Scalar()) {
+          mineKey.reset(o->first);
+          mine.reset(o->second);
+          break;
+        }
+    if (!mine.IsDefined())
+      out.force_insert(it->first, it->second);
+    else if (mine.IsMap() && it->second.IsMap())
+      out.force_insert(it->first,
+                       overlay(it->second, mine, full(it->first.Scalar()), overFile, origin));
+    else
+      take(mineKey, mine);
+  }
+  for (auto it = over.begin(); it != over.end(); ++it) {
+    if (!it->first.IsScalar()) {
+      out.force_insert(it->first, it->second);  // refused by validation, with its line
+      continue;
+    }
+    if (path.empty() && it->first.Scalar() == "extends") continue;
+    if (!child(base, it->first.Scalar()).IsDefined()) take(it->first, it->second);
+  }
+  return out;
+}
+
+}  // namespace
+
 Document Document::load(const std::string& path, const std::vector<std::string>& overrides) {
+  std::vector<std::string> chain;
+  Document d = loadChain(path, chain);
+  for (const auto& o : overrides) d.applyOverride(o);
+  return d;
+}
+
+Document Document::loadChain(const std::string& path, std::vector<std::string>& chain) {
   std::ifstream in(path);
-  if (!in) throw Error(ExitCode::Config, "config file '" + path + "' cannot be opened");
+  if (!in) {
+    if (chain.empty()) throw Error(ExitCode::Config, "config file '" + path + "' cannot be opened");
+    throw Error(ExitCode::Config, "config file '" + path + "' (the base named by 'extends' in '" +
+                                      chain.back() + "') cannot be opened");
+  }
   std::stringstream ss;
   ss << in.rdbuf();
-  return fromString(ss.str(), path, overrides);
+  Document d = fromString(ss.str(), path);
+  const YAML::Node ext = child(d.root_, "extends");
+  if (!ext.IsDefined()) return d;
+
+  const std::string where = d.where("extends");
+  if (!ext.IsScalar() || ext.Scalar().empty())
+    throw Error(ExitCode::Config, where + ": key 'extends' is '" + scalarText(ext) +
+                                      "': expected the path of a base config file, relative to "
+                                      "this file (e.g. extends: flume-1to1.yaml)");
+  namespace fs = std::filesystem;
+  const fs::path basePath = (fs::path(path).parent_path() / ext.Scalar()).lexically_normal();
+  std::error_code ec;
+  const fs::path baseId = fs::weakly_canonical(basePath, ec);
+  chain.push_back(path);
+  for (std::size_t i = 0; i < chain.size(); ++i) {
+    if (fs::weakly_canonical(chain[i], ec) != baseId) continue;
+    std::string loop;
+    for (std::size_t j = i; j < chain.size(); ++j) loop += chain[j] + " -> ";
+    throw Error(ExitCode::Config, where + ": key 'extends' is '" + ext.Scalar() +
+                                      "', which makes a cycle: " + loop + basePath.string() +
+                                      "; expected a base that does not lead back to this file");
+  }
+  if (chain.size() > kMaxExtendsDepth)
+    throw Error(ExitCode::Config, where + ": key 'extends' is '" + ext.Scalar() + "': more than " +
+                                      std::to_string(kMaxExtendsDepth) +
+                                      " files extend one another; expected a shorter chain");
+  if (!fs::is_regular_file(basePath, ec))
+    throw Error(ExitCode::Config, where + ": key 'extends' is '" + ext.Scalar() + "', but '" +
+                                      basePath.string() +
+                                      "' is not a readable file: expected the path of a base "
+                                      "config file, relative to this file");
+  Document base = loadChain(basePath.string(), chain);
+  chain.pop_back();
+
+  Document out;
+  out.file_ = path;
+  out.origin_ = std::move(base.origin_);
+  recordOrigins(base.root_, "", base.file_, false, out.origin_);
+  out.root_ = overlay(base.root_, d.root_, "", path, out.origin_);
+  return out;
 }
 
 Document Document::fromString(const std::string& text, const std::string& name,
@@ -186,23 +315,27 @@ std::string Document::where(const std::string& key) const {
   // The line of the deepest existing key along the path (the key itself, not its value, so a
   // section's line is where its name stands).
   int line = -1;
+  std::string found;  // the deepest existing key along the path
   YAML::Node cur;
   cur.reset(root_);
   for (const auto& part : splitKey(key)) {
     if (!cur.IsMap()) break;
-    bool found = false;
+    bool hit = false;
     for (auto it = cur.begin(); it != cur.end(); ++it) {
       if (it->first.IsScalar() && it->first.Scalar() == part) {
         if (it->first.Mark().line >= 0) line = it->first.Mark().line + 1;
+        found += (found.empty() ? "" : ".") + part;
         YAML::Node next = it->second;
         cur.reset(next);
-        found = true;
+        hit = true;
         break;
       }
     }
-    if (!found) break;
+    if (!hit) break;
   }
-  return file_ + (line > 0 ? ":" + std::to_string(line) : "");
+  const auto from = origin_.find(found);
+  const std::string& file = from == origin_.end() ? file_ : from->second;
+  return file + (line > 0 ? ":" + std::to_string(line) : "");
 }
 
 std::string Document::dump() const {

@@ -18,6 +18,12 @@ namespace armorflow::config {
 
 // A loaded configuration document. Overrides "key=value" are applied on load; value is parsed as
 // YAML (so "x=1.5", "x=[1,2,3]" and "x={a: 1}" all work).
+//
+// A file may start from another: "extends: base.yaml" (a path relative to the file) loads the base
+// first and lays this file's keys over it. Sections merge key by key; any other value, a list
+// included, replaces the base's whole. The base may extend another in turn (at most 16 deep, no
+// cycle). The resolved document has no "extends" key, and where() names the file each key came
+// from.
 class Document {
  public:
   static Document load(const std::string& path, const std::vector<std::string>& overrides = {});
@@ -36,10 +42,14 @@ class Document {
   void set(const std::string& key, const YAML::Node& value);
 
  private:
+  static Document loadChain(const std::string& path, std::vector<std::string>& chain);
   void applyOverride(const std::string& assignment);
   std::string file_;
   YAML::Node root_;
   std::map<std::string, std::string> overridden_;  // key -> original "--set" text
+  // With "extends": dotted key -> the file it came from (every key, sections included); empty
+  // for a single file, whose keys all come from file_.
+  std::map<std::string, std::string> origin_;
 };
 
 enum class Type { Number, Integer, Boolean, String, Choice, Vector3, NumberList, List, Map };
