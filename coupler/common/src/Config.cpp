@@ -227,11 +227,18 @@ Document Document::loadChain(const std::string& path, std::vector<std::string>& 
                                       "this file (e.g. extends: flume-1to1.yaml)");
   namespace fs = std::filesystem;
   const fs::path basePath = (fs::path(path).parent_path() / ext.Scalar()).lexically_normal();
-  std::error_code ec;
-  const fs::path baseId = fs::weakly_canonical(basePath, ec);
+  // A file's identity for the cycle check: its canonical path (links resolved), or its absolute
+  // lexical path where that cannot be had.
+  auto identity = [](const fs::path& p) {
+    std::error_code ec;
+    fs::path c = fs::weakly_canonical(p, ec);
+    if (ec || c.empty()) c = fs::absolute(p, ec).lexically_normal();
+    return c;
+  };
+  const fs::path baseId = identity(basePath);
   chain.push_back(path);
   for (std::size_t i = 0; i < chain.size(); ++i) {
-    if (fs::weakly_canonical(chain[i], ec) != baseId) continue;
+    if (identity(chain[i]) != baseId) continue;
     std::string loop;
     for (std::size_t j = i; j < chain.size(); ++j) loop += chain[j] + " -> ";
     throw Error(ExitCode::Config, where + ": key 'extends' is '" + ext.Scalar() +
@@ -242,6 +249,7 @@ Document Document::loadChain(const std::string& path, std::vector<std::string>& 
     throw Error(ExitCode::Config, where + ": key 'extends' is '" + ext.Scalar() + "': more than " +
                                       std::to_string(kMaxExtendsDepth) +
                                       " files extend one another; expected a shorter chain");
+  std::error_code ec;
   if (!fs::is_regular_file(basePath, ec))
     throw Error(ExitCode::Config, where + ": key 'extends' is '" + ext.Scalar() + "', but '" +
                                       basePath.string() +
