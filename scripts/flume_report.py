@@ -322,6 +322,21 @@ def ramp_factor(x, geo):
     return ramp
 
 
+ZONES = ("crest", "slope", "toe")
+
+
+def stone_zones(position, geo):
+    """Where each stone lies over the core's section (RevetmentGeometry::coreHeight), from its
+    centre in plan: 0 crest (the berm, y <= r(x) (toe_y - crest_height slope)), 1 slope
+    (up to the core toe y = r(x) toe_y), 2 toe (beyond the core toe, on the flume floor: the layer's
+    foot, also beyond either reach end where r(x) = 0)."""
+    x, y = position[:, 0], position[:, 1]
+    r = ramp_factor(x, geo)
+    crest_y = max(geo["toe"] - geo["crest"] * geo["slope"], 0.0)
+    zone = np.where(y <= r * crest_y, 0, np.where(y < r * geo["toe"], 1, 2))
+    return np.where(r <= 0.0, 2, zone).astype(np.int64)
+
+
 def exposed_core(hmap, x0, y0, dx, geo):
     """The core's plan area (0 <= x <= L, 0 <= y <= r(x) toe_y: berm and slope seen from above)
     and the part of it no stone covers in a scan: (exposed m^2, plan area m^2). The plan area is
@@ -715,11 +730,17 @@ def main(argv=None):
         dn50 = float(np.median(cur["diameter"]))
         mag = np.linalg.norm(disp, axis=1)
         counts = np.array([int((mag > th * dn50).sum()) for th in thresholds], dtype=np.int64)
-        in_layer = None
+        in_layer, by_zone = None, None
         if loose is not None:
             keep = ~np.isin(ids.astype(np.uint64), loose)
             in_layer = np.array([int((mag[keep] > th * dn50).sum()) for th in thresholds],
                                 dtype=np.int64)
+            # The layer's displaced stones by where they lay at the start of the step.
+            _, at, _ = np.intersect1d(np.asarray(prev["id"]).astype(np.int64), ids,
+                                      return_indices=True)
+            zone = stone_zones(prev["position"][at], geo)
+            by_zone = np.array([[int(((mag > th * dn50) & keep & (zone == z)).sum())
+                                 for th in thresholds] for z in range(len(ZONES))], dtype=np.int64)
         ps = probe_stats(series, probes, prev["time"], cur["time"])
         stability = None
         if geo is not None:
@@ -731,7 +752,7 @@ def main(argv=None):
             "prev_snapshot": prev["name"], "height_map": maps[k],
             "height_difference": height_difference(maps[k], maps[k - 1], floor),
             "ids": ids, "disp": disp, "unmatched": unmatched, "dn50": dn50, "counts": counts,
-            "counts_layer": in_layer,
+            "counts_layer": in_layer, "counts_zones": by_zone,
             "probe_mean": None if ps is None else ps[0], "probe_std": None if ps is None else ps[1],
             "probe_samples": 0 if ps is None else ps[2],
             "probe_k": None if ps is None or np.all(np.isnan(ps[3])) else ps[3]})
@@ -792,6 +813,14 @@ def main(argv=None):
                              thresholds=np.array(thresholds), thresholds_unit="Dn50",
                              dn50=s["dn50"], excluded=len(loose),
                              meaning="as displaced_counts, without the loose_stones")
+                if s["counts_zones"] is not None:
+                    write_ds(g, "displaced_counts_zones", s["counts_zones"], "1",
+                             zones=",".join(ZONES), thresholds=np.array(thresholds),
+                             thresholds_unit="Dn50", dn50=s["dn50"],
+                             layout="[zone, threshold]; rows sum to displaced_counts_layer",
+                             meaning="displaced_counts_layer by where each stone lay at the start "
+                             "of the step: crest (the berm), slope (down to the core toe), toe "
+                             "(beyond the core toe, on the flume floor)")
                 if isinstance(s["stability"], tuple):
                     write_stability(g, s["stability"], angles, geo)
                 if s["probe_mean"] is not None:
@@ -844,6 +873,10 @@ def main(argv=None):
             extra = (f"; without the {len(loose)} loose stone(s) the build left outside the layer: "
                      + ", ".join(str(n) for n in s["counts_layer"]))
         print(f"  step {s['k']} (t = {s['time']:.4g} s): displaced {c}{extra}{exposure(s['k'])}")
+        if s["counts_zones"] is not None:
+            print("    layer stones displaced by zone (" + " / ".join(ZONES) + "): "
+                  + ", ".join(f">{t:g}Dn50: " + " / ".join(str(n) for n in s["counts_zones"][:, j])
+                              for j, t in enumerate(thresholds)))
         if s["stability"] is not None:
             print(f"    {stability_line(s['stability'], angles)}")
     for p in written:

@@ -396,6 +396,33 @@ def main():
                   f"exposed core {got} == {area - union:.6f} m^2 (0.4 - the five discs) within 1 % of "
                   "the discs' area, unchanged by a move within the core")
 
+    # 7d. the layer's displaced stones by zone, from where they lay before the step. Stones 10
+    # and 11 lie at y = 0.10 m, 12 and 13 at y = 0.30 m; only 13 moves (0.65 Dn50). Berm edge at
+    # toe_y - crest_height x slope: with toe_y 0.4, crest 0.2 it is at 0.2 m, so 13 is on the
+    # slope; with toe_y 0.25, crest 0.1 (edge 0.15 m) 13 lies beyond the core toe (on the floor,
+    # still inside the layer, whose outer foot is 0.25 + 0.218 sqrt(2) = 0.56 m); with toe_y 0.6
+    # and crest 0.2 (edge at 0.4 m) 13 lies on the berm.
+    for toe, crest, want in ((0.4, 0.2, [[0, 0, 0], [1, 1, 0], [0, 0, 0]]),
+                             (0.25, 0.1, [[0, 0, 0], [0, 0, 0], [1, 1, 0]]),
+                             (0.6, 0.2, [[1, 1, 0], [0, 0, 0], [0, 0, 0]])):
+        with open(os.path.join(core, "config.yaml"), "w") as fh:
+            fh.write("dem:\n  scenario: revetment\n  revetment: {length: 1.0, slope: 1.0, "
+                     f"toe_y: {toe}, crest_height: {crest}}}\n")
+        r = run([core, "--grid", str(DX), "--floor", "0", "--no-plots", "--thresholds", "0.25,0.5,1.0"])
+        with h5py.File(os.path.join(core, "analysis.h5"), "r") as f:
+            z = f["steps/1/displaced_counts_zones"]
+            got = z[()].tolist()
+            zones = z.attrs["zones"]
+            zones = zones.decode() if isinstance(zones, bytes) else zones
+            layer = f["steps/1/displaced_counts_layer"][()].tolist()
+            step2 = f["steps/2/displaced_counts_zones"][()].tolist()
+        line = " / ".join(str(want[k][1]) for k in range(3))
+        check(r.returncode == 0 and got == want and zones == "crest,slope,toe"
+              and [sum(c) for c in zip(*got)] == layer and step2 == [[0, 0, 0]] * 3
+              and f">0.5Dn50: {line}" in r.stdout,
+              f"zones toe_y {toe}, crest {crest}: {got} == {want}, rows sum to the layer's "
+              f"counts {layer}, printed ({r.stdout.strip()[-120:]})")
+
     # 7c. load against resistance on a 1:1 slope (toe_y 0.75 m, crest 0.45 m, plane z = 0.75 - y):
     # single-ball stones of density 2650 in three two-way snapshots. Exposed are those in the
     # section (0 <= x <= 1) over the slope (0.30 <= y <= 0.75) whose centre lies more than half the
