@@ -116,6 +116,12 @@ for k in steps:
         check(list(g["displaced_counts_layer"][()]) == expect_layer,
               f"step {k}: counts without the {int((~keep).sum())} loose stone(s) "
               f"{list(g['displaced_counts_layer'][()])} = {expect_layer}")
+        # ... and split by zone: every layer stone in exactly one of crest / slope / toe.
+        z = g["displaced_counts_zones"][()] if "displaced_counts_zones" in g else None
+        check(z is not None and z.shape == (3, len(thr))
+              and list(z.sum(axis=0)) == list(g["displaced_counts_layer"][()]),
+              f"step {k}: displaced_counts_zones {None if z is None else z.tolist()} sum to "
+              "displaced_counts_layer")
     moved_total = max(moved_total, float(mag.max()))
     # 3. probe statistics over this step's two-way stage
     t_prev, t_end = old["time"], new["time"]
