@@ -527,6 +527,27 @@ def make_plots(plot_dir, steps, probes, extent_info, thresholds, angles):
     ax.legend()
     written.append(save(plt, fig, plot_dir, "displaced_counts.png"))
 
+    # the layer's displaced stones by zone: per threshold a bar, stacked crest / slope / toe
+    if steps and all(s.get("counts_zones") is not None for s in steps):
+        fig, ax = plt.subplots(figsize=(7, 4))
+        colours = {"crest": "tab:green", "slope": "tab:blue", "toe": "tab:brown"}
+        hatches = ["", "//", "xx", "..", "\\\\"]
+        for j, th in enumerate(thresholds):
+            x = ks + (j - (len(thresholds) - 1) / 2) * width
+            bottom = np.zeros(len(steps))
+            for z, name in enumerate(ZONES):
+                h = np.array([s["counts_zones"][z, j] for s in steps], dtype=float)
+                ax.bar(x, h, width, bottom=bottom, color=colours[name],
+                       hatch=hatches[j % len(hatches)], edgecolor="black", linewidth=0.5,
+                       label=name if j == 0 else None)
+                bottom += h
+        ax.set_xticks(ks)
+        ax.set_xlabel("flow step (bars left to right: > " + ", > ".join(f"{t:g}" for t in thresholds)
+                      + " Dn50)")
+        ax.set_ylabel("displaced layer stones")
+        ax.legend(title="where they lay")
+        written.append(save(plt, fig, plot_dir, "displaced_counts_zones.png"))
+
     if probes is not None and any(s["probe_mean"] is not None for s in steps):
         names = probes["names"]
         if probes["position"] is not None:

@@ -408,7 +408,12 @@ def main():
         with open(os.path.join(core, "config.yaml"), "w") as fh:
             fh.write("dem:\n  scenario: revetment\n  revetment: {length: 1.0, slope: 1.0, "
                      f"toe_y: {toe}, crest_height: {crest}}}\n")
-        r = run([core, "--grid", str(DX), "--floor", "0", "--no-plots", "--thresholds", "0.25,0.5,1.0"])
+        plots = [] if toe == 0.25 else ["--no-plots"]  # one case draws the plots
+        r = run([core, "--grid", str(DX), "--floor", "0", "--thresholds", "0.25,0.5,1.0"] + plots)
+        if not plots:
+            png = os.path.join(core, "plots", "displaced_counts_zones.png")
+            with open(png, "rb") as fh:
+                check(fh.read(8) == b"\x89PNG\r\n\x1a\n", "plot displaced_counts_zones.png is a PNG")
         with h5py.File(os.path.join(core, "analysis.h5"), "r") as f:
             z = f["steps/1/displaced_counts_zones"]
             got = z[()].tolist()
