@@ -5,10 +5,11 @@
 #   - Friction 0.7 (35 degrees, rock on concrete or a filter) between the stones and the core and
 #     floor, instead of the paper's calibrated 5.5 on every contact. The stones among themselves
 #     keep the paper's model (dem.contact.stone).
-# A tilt test of the seed-1 layer moves its first stone at 49 degrees (the base config: 55). The
-# flow campaigns start at 1.7 m/s on both slopes' layers and the 1:3 loses single stones only,
-# as in the flume; docs/flume.md gives every layer's counts. The base keeps the paper's
-# parameters as the defaults.
+# A tilt test of the seed-1 layer moves its first stone at 49 degrees (the base config: 55). In
+# four layers' campaigns (sessions 21-22) at most one stone on the core (crest and slope) moved
+# beyond half a Dn50 up to 1.4 m/s, and 2-5 moved at 1.7 m/s, as in the flume. The 1:3 variant's
+# core holds until 2.0 m/s. The foot on the floor moves on both. docs/flume.md gives every
+# layer's counts. The base keeps the paper's parameters as the defaults.
 # Run: armorflow run configs/flume/flume-1to1-yielding-toe.yaml --out runs/flume-1to1-yielding-toe
 extends: flume-1to1.yaml
 run:

@@ -5,9 +5,11 @@
 #   - Friction 0.7 (35 degrees, rock on concrete or a filter) between the stones and the core and
 #     floor, instead of the paper's calibrated 5.5 on every contact. The stones among themselves
 #     keep the paper's model (dem.contact.stone).
-# On this slope the flow campaigns lose single stones up to 2.0 m/s, as the flume did; the 1:1
-# variant starts at 1.7 m/s. docs/flume.md gives every layer's counts. The base keeps the paper's
-# parameters as the defaults.
+# A tilt test of the seed-1 layer moves its first stone at a slope of 26.4 degrees (the base
+# config: 32.4). In four layers' campaigns (sessions 21-22) no stone on the core (crest and slope)
+# moved beyond half a Dn50 up to 1.7 m/s, and 0-3 moved at 2.0 m/s, as in the flume; the 1:1
+# variant's core moves from 1.7 m/s. The foot on the floor moves on both. docs/flume.md gives
+# every layer's counts. The base keeps the paper's parameters as the defaults.
 # Run: armorflow run configs/flume/flume-1to3-yielding-toe.yaml --out runs/flume-1to3-yielding-toe
 extends: flume-1to3.yaml
 run:
