@@ -273,11 +273,13 @@ def match_measured(measured, steps, probe_names, path):
 # Per-step analysis
 # ---------------------------------------------------------------------------------------------
 def displacement(prev, cur):
+    """Matched ids of two scans (sorted), their displacement, how many ids are in one scan only,
+    and each matched stone's position in the first scan."""
     ida, idb = np.asarray(prev["id"]).astype(np.int64), np.asarray(cur["id"]).astype(np.int64)
     common, ia, ib = np.intersect1d(ida, idb, return_indices=True)
     disp = cur["position"][ib] - prev["position"][ia]
     unmatched = len(ida) + len(idb) - 2 * len(common)
-    return common, disp, unmatched
+    return common, disp, unmatched, prev["position"][ia]
 
 
 def run_config(run_dir):
@@ -747,7 +749,7 @@ def main(argv=None):
     steps = []
     for k in range(1, len(scans)):
         prev, cur = scans[k - 1], scans[k]
-        ids, disp, unmatched = displacement(prev, cur)
+        ids, disp, unmatched, start = displacement(prev, cur)
         dn50 = float(np.median(cur["diameter"]))
         mag = np.linalg.norm(disp, axis=1)
         counts = np.array([int((mag > th * dn50).sum()) for th in thresholds], dtype=np.int64)
@@ -757,9 +759,7 @@ def main(argv=None):
             in_layer = np.array([int((mag[keep] > th * dn50).sum()) for th in thresholds],
                                 dtype=np.int64)
             # The layer's displaced stones by where they lay at the start of the step.
-            _, at, _ = np.intersect1d(np.asarray(prev["id"]).astype(np.int64), ids,
-                                      return_indices=True)
-            zone = stone_zones(prev["position"][at], geo)
+            zone = stone_zones(start, geo)
             by_zone = np.array([[int(((mag > th * dn50) & keep & (zone == z)).sum())
                                  for th in thresholds] for z in range(len(ZONES))], dtype=np.int64)
         ps = probe_stats(series, probes, prev["time"], cur["time"])

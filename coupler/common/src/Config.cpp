@@ -8,6 +8,7 @@
 #include <sstream>
 #include <string_view>
 #include <unordered_map>
+#include <utility>
 
 #include "armorflow/common/Error.hpp"
 
@@ -149,13 +150,6 @@ void forgetOriginsBelow(const std::string& path, std::map<std::string, std::stri
     it = origin.erase(it);
 }
 
-// The value of scalar key `k` in map `m`, or an undefined node.
-YAML::Node child(const YAML::Node& m, const std::string& k) {
-  for (auto it = m.begin(); it != m.end(); ++it)
-    if (it->first.IsScalar() && it->first.Scalar() == k) return it->second;
-  return YAML::Node(YAML::NodeType::Undefined);
-}
-
 // `over` laid over `base`: a new map whose key and value nodes are the two documents' own (so
 // their marks, the lines where() reports, stay those of their files), in the base's order with
 // the new keys after. Sections merge; any other value replaces the base's. The top-level
@@ -193,7 +187,7 @@ YAML::Node overlay(const YAML::Node& base, const YAML::Node& over, const std::st
       continue;
     }
     if (path.empty() && it->first.Scalar() == "extends") continue;
-    if (!child(base, it->first.Scalar()).IsDefined()) take(it->first, it->second);
+    if (!base[it->first.Scalar()].IsDefined()) take(it->first, it->second);  // const: no insert
   }
   return out;
 }
@@ -217,7 +211,7 @@ Document Document::loadChain(const std::string& path, std::vector<std::string>& 
   std::stringstream ss;
   ss << in.rdbuf();
   Document d = fromString(ss.str(), path);
-  const YAML::Node ext = child(d.root_, "extends");
+  const YAML::Node ext = std::as_const(d.root_)["extends"];  // const: looks up, inserts nothing
   if (!ext.IsDefined()) return d;
 
   const std::string where = d.where("extends");
